@@ -10,6 +10,28 @@ find_package(nlohmann_json REQUIRED)
 find_package(Ceres REQUIRED)
 pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus>=3.1.6)
 pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport>=0.1.1)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0>=1.0.26)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.7)
+find_package(pugixml REQUIRED)
+
+# OpenCV from Debian's split packages, which ship neither OpenCVConfig.cmake nor opencv4.pc
+# (both come with the libopencv-dev meta package): one imported target per module,
+# OpenCV::core, OpenCV::imgproc, OpenCV::imgcodecs, OpenCV::calib3d.
+find_path(GONIO_OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs calib3d)
+  find_library(GONIO_OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  add_library(OpenCV::${module} UNKNOWN IMPORTED)
+  set_target_properties(OpenCV::${module} PROPERTIES
+    IMPORTED_LOCATION ${GONIO_OPENCV_${module}_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${GONIO_OPENCV_INCLUDE_DIR})
+endforeach()
+set_target_properties(OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d PROPERTIES
+  INTERFACE_LINK_LIBRARIES OpenCV::core)
+
 if(GONIO_BUILD_TESTS)
   find_package(GTest REQUIRED)
+  # The libusb backend's test runs under umockdev (its preload library fakes usbfs).
+  pkg_check_modules(UMOCKDEV REQUIRED IMPORTED_TARGET umockdev-1.0>=0.17)
+  find_program(GONIO_UMOCKDEV_WRAPPER umockdev-wrapper REQUIRED)
+  find_program(GONIO_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 endif()

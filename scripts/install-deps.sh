@@ -7,11 +7,17 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config clang libclang-rt-14-dev
   # libraries the product links
-  libmodbus-dev libserialport-dev libceres-dev libeigen3-dev
+  libmodbus-dev libserialport-dev libceres-dev libeigen3-dev libusb-1.0-0-dev
+  # OpenCV's split packages (the libopencv-dev meta package pulls contrib, dnn, highgui...)
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
+  # GenICam XML and its zipped form
+  libpugixml-dev libzip-dev
   # plumbing
   libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libexpected-dev nlohmann-json3-dev
   # tests and benchmarks
-  libgtest-dev libgmock-dev mbpoll
+  libgtest-dev libgmock-dev mbpoll libumockdev-dev umockdev
+  # the scipy baseline of the fit benchmark (Debian's python3, /usr/bin/python3)
+  python3-scipy python3-numpy
 )
 
 missing=()

@@ -1,0 +1,1 @@
+# genicam: filled in by its module's work (see docs/architecture.md).

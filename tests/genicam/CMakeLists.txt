@@ -1,0 +1,1 @@
+# tests/genicam: filled in by its module's work (see docs/architecture.md).
