@@ -13,6 +13,7 @@ gonio_add_library(drivers
     src/zaber_axis.cc
     src/scpi_protocol.cc
     src/light_source.cc
+    src/camera.cc
   PUBLIC_DEPS gonio::common
   PRIVATE_DEPS PkgConfig::MODBUS PkgConfig::SERIALPORT spdlog::spdlog)
 target_compile_definitions(gonio_drivers PRIVATE GONIO_MAPS_DIR="${PROJECT_SOURCE_DIR}/drivers/maps")
