@@ -4,6 +4,9 @@
 //             [--robust none|huber|cauchy] [--robust-scale D] [--epsilon E] [--starts N]
 //             [--threads N] [--report brief|full]
 //   gonio-fit --eval RESULT.json DIRECTIONS.csv
+//   gonio-fit [SAMPLES.csv --model NAME | --from RESULT.json [SAMPLES.csv]]
+//             [--export-merl OUT.binary] [--export-mitsuba OUT.xml] [--export-pbrt OUT.pbrt]
+//             [--plot DIR]
 //
 // The result JSON holds model, params, stderr (null where the fit cannot give one, with the
 // reason in stderr_note), metrics (n, rmse, log_rmse, max_rel_err, bic), time_s and the
@@ -11,18 +14,29 @@
 // choice. Without -o it is printed. The report goes to stderr. --eval prints the sample
 // file with the brdf column filled by the model. Exit 0 on success; 1 with one line on
 // stderr saying why otherwise (2 for a malformed command line).
+//
+// Exports (brdf/material_export.h) follow a fit, or --from reads an existing result instead
+// of fitting: a MERL table (refused for an anisotropic fit), a Mitsuba 3 BSDF and pbrt-v4
+// material lines where the renderer has the same BRDF (refused otherwise, with the reason;
+// approximations are noted in the file and on stderr). --plot DIR writes DIR/slices.png and
+// DIR/spheres.png (plot/fit_plots.h); with --from it needs the samples, from SAMPLES.csv or
+// the result's "samples". A refused export exits 1 after the result JSON is written.
 #include <glog/logging.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
 #include <string>
 
 #include "gonio/brdf/factory.h"
 #include "gonio/brdf/fitter.h"
+#include "gonio/brdf/material_export.h"
 #include "gonio/brdf/model_selection.h"
 #include "gonio/brdf/sample_file.h"
+#include "gonio/plot/fit_plots.h"
 
 namespace {
 
@@ -58,7 +72,8 @@ ordered_json summary_json(const brdf::FitSummary& s) {
   if (s.multimodal) j["multimodality"] = s.multimodality;
   if (!s.degeneracies.empty()) {
     ordered_json notes = ordered_json::array();
-    for (const auto& d : s.degeneracies) notes.push_back(d.message);
+    for (const auto& d : s.degeneracies)
+      notes.push_back(d.message);
     j["notes"] = notes;
   }
   return j;
@@ -70,7 +85,14 @@ Result<std::string> read_text(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-Result<void> evaluate(const std::string& result_path, const std::string& directions_path) {
+// A result JSON read back: its model, parameters (checked) and the sample file it names.
+struct LoadedResult {
+  brdf::Model model;
+  std::vector<double> params;
+  std::string samples;  // "samples" of the result, empty when absent
+};
+
+Result<LoadedResult> read_result(const std::string& result_path) {
   auto text = read_text(result_path);
   if (!text) return gonio::make_error(text.error());
   ordered_json j = ordered_json::parse(*text, nullptr, false);
@@ -81,8 +103,7 @@ Result<void> evaluate(const std::string& result_path, const std::string& directi
   auto model = brdf::make_model(j["model"].get<std::string>());
   if (!model) return gonio::make_error(std::move(model.error()).with_context(result_path));
   if (!j.contains("params") || !j["params"].is_object())
-    return gonio::make_error(ErrorCode::kInvalidArgument, "{}: no \"params\" object",
-                             result_path);
+    return gonio::make_error(ErrorCode::kInvalidArgument, "{}: no \"params\" object", result_path);
   std::vector<double> p(static_cast<std::size_t>(model->num_parameters()));
   for (int k = 0; k < model->num_parameters(); ++k) {
     const std::string& name = model->parameters()[static_cast<std::size_t>(k)].name;
@@ -94,15 +115,74 @@ Result<void> evaluate(const std::string& result_path, const std::string& directi
   }
   GONIO_TRY(model->check_parameters(p).map_error(
       [&](gonio::Error e) { return std::move(e).with_context(result_path); }));
+  std::string samples;
+  if (j.contains("samples") && j["samples"].is_string()) samples = j["samples"].get<std::string>();
+  return LoadedResult{std::move(*model), std::move(p), std::move(samples)};
+}
+
+Result<void> evaluate(const std::string& result_path, const std::string& directions_path) {
+  auto loaded = read_result(result_path);
+  if (!loaded) return gonio::make_error(loaded.error());
+  const brdf::Model& model = loaded->model;
+  const std::vector<double>& p = loaded->params;
   brdf::SampleReadOptions ro;
   ro.require_brdf = false;
   auto set = brdf::read_sample_file(directions_path, ro);
   if (!set) return gonio::make_error(set.error());
   set->has_brdf = true;
   for (auto& s : set->samples)
-    s.brdf = model->eval(p.data(), brdf::direction_from_angles_deg(s.theta_i_deg, s.phi_i_deg),
-                         brdf::direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg));
+    s.brdf = model.eval(p.data(), brdf::direction_from_angles_deg(s.theta_i_deg, s.phi_i_deg),
+                        brdf::direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg));
   std::fputs(brdf::format_samples(*set).c_str(), stdout);
+  return {};
+}
+
+struct ExportRequest {
+  std::string merl, mitsuba, pbrt, plot_dir;
+  bool any() const {
+    return !merl.empty() || !mitsuba.empty() || !pbrt.empty() || !plot_dir.empty();
+  }
+};
+
+Result<void> write_text(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out) return gonio::make_error(ErrorCode::kIo, "{}: cannot write", path);
+  return {};
+}
+
+// The exports and pictures asked for, of the model at params; `data` is needed for --plot.
+// Notes on approximate mappings go to stderr, one line each.
+Result<void> run_exports(const ExportRequest& req, const brdf::Model& model,
+                         const std::vector<double>& params, const brdf::FitData* data) {
+  if (!req.merl.empty()) {
+    GONIO_TRY(brdf::export_merl(model, params, req.merl).map_error([&](gonio::Error e) {
+      return std::move(e).with_context("--export-merl " + req.merl);
+    }));
+  }
+  const auto material = [&](const std::string& path, const char* option,
+                            Result<brdf::MaterialExport> (*make)(
+                                const brdf::Model&, std::span<const double>, const std::string&),
+                            const char* id) -> Result<void> {
+    if (path.empty()) return {};
+    auto e = make(model, params, id);
+    if (!e)
+      return gonio::make_error(std::move(e.error()).with_context(std::string(option) + " " + path));
+    GONIO_TRY(write_text(path, e->text));
+    for (const std::string& n : e->notes)
+      std::fprintf(stderr, "gonio-fit: %s: %s\n", path.c_str(), n.c_str());
+    return {};
+  };
+  GONIO_TRY(material(req.mitsuba, "--export-mitsuba", &brdf::export_mitsuba, "gonio_fit"));
+  GONIO_TRY(material(req.pbrt, "--export-pbrt", &brdf::export_pbrt, "gonio_fit"));
+  if (!req.plot_dir.empty()) {
+    if (data == nullptr)
+      return gonio::make_error(ErrorCode::kInvalidArgument,
+                               "--plot {}: needs the samples (give SAMPLES.csv)", req.plot_dir);
+    auto written = gonio::plot::write_fit_plots(model, params, *data, req.plot_dir);
+    if (!written) return gonio::make_error(written.error());
+  }
   return {};
 }
 
@@ -118,13 +198,14 @@ int main(int argc, char** argv) {
   std::string loss = "log", robust = "none";
   brdf::FitOptions options;
   app.add_option("samples", samples_path, "sample file (CSV, REFERENCE.md §5)");
-  app.add_option("--model", model_name,
-                 "model: components joined by '+' (lambert+ggx) or auto; known components: " +
-                     [] {
-                       std::string s;
-                       for (const auto& n : brdf::component_names()) s += (s.empty() ? "" : ", ") + n;
-                       return s;
-                     }());
+  app.add_option(
+      "--model", model_name,
+      "model: components joined by '+' (lambert+ggx) or auto; known components: " + [] {
+        std::string s;
+        for (const auto& n : brdf::component_names())
+          s += (s.empty() ? "" : ", ") + n;
+        return s;
+      }());
   app.add_option("-o,--output", output, "write the result JSON here (default: print it)");
   app.add_option("--eval", eval_result, "evaluate this result JSON at the directions of SAMPLES");
   app.add_option("--loss", loss, "log, relative or cosine")->capture_default_str();
@@ -136,12 +217,40 @@ int main(int argc, char** argv) {
   app.add_option("--refine", options.refine, "of which refined")->capture_default_str();
   app.add_option("--threads", options.threads, "0: every core")->capture_default_str();
   app.add_option("--report", report, "brief or full (to stderr)")->capture_default_str();
+  ExportRequest req;
+  std::string from;
+  app.add_option("--export-merl", req.merl, "write the fit as a MERL binary table (isotropic)");
+  app.add_option("--export-mitsuba", req.mitsuba, "write the fit as a Mitsuba 3 BSDF (XML)");
+  app.add_option("--export-pbrt", req.pbrt, "write the fit as pbrt-v4 material lines");
+  app.add_option("--plot", req.plot_dir, "write slices.png and spheres.png into this folder");
+  app.add_option("--from", from, "export or plot this result JSON instead of fitting");
   CLI11_PARSE(app, argc, argv);
 
   auto fail = [](const std::string& why, int code = 1) {
     std::fprintf(stderr, "gonio-fit: %s\n", why.c_str());
     return code;
   };
+  if (!from.empty()) {
+    if (!model_name.empty()) return fail("--from and --model exclude each other", 2);
+    if (!eval_result.empty()) return fail("--from and --eval exclude each other", 2);
+    if (!req.any())
+      return fail("--from needs --export-merl, --export-mitsuba, --export-pbrt or --plot", 2);
+    auto loaded = read_result(from);
+    if (!loaded) return fail(loaded.error().message);
+    std::optional<brdf::FitData> data;
+    if (!req.plot_dir.empty()) {
+      const std::string path = samples_path.empty() ? loaded->samples : samples_path;
+      if (path.empty())
+        return fail("--plot with --from: give SAMPLES.csv (" + from + " names no samples)", 2);
+      auto samples = brdf::read_sample_file(path);
+      if (!samples) return fail(samples.error().message);
+      auto d = brdf::make_fit_data(*samples);
+      if (!d) return fail(d.error().message);
+      data = std::move(*d);
+    }
+    auto r = run_exports(req, loaded->model, loaded->params, data ? &*data : nullptr);
+    return r ? 0 : fail(r.error().message);
+  }
   if (samples_path.empty()) return fail("a sample file is needed", 2);
   if (!eval_result.empty()) {
     auto r = evaluate(eval_result, samples_path);
@@ -163,6 +272,8 @@ int main(int argc, char** argv) {
   if (!data) return fail(data.error().message);
 
   ordered_json j;
+  std::string fitted_model;
+  std::vector<double> fitted_params;
   if (model_name == "auto") {
     brdf::SelectionOptions so;
     so.fit = options;
@@ -171,18 +282,24 @@ int main(int argc, char** argv) {
     j = summary_json(sel->fit);
     ordered_json cands = ordered_json::array();
     for (const auto& c : sel->candidates)
-      cands.push_back({{"model", c.model}, {"level", c.level}, {"bic", c.summary.metrics.bic},
+      cands.push_back({{"model", c.model},
+                       {"level", c.level},
+                       {"bic", c.summary.metrics.bic},
                        {"log_rmse", c.summary.metrics.log_rmse}});
     j["selection"] = {{"chosen", sel->chosen}, {"reason", sel->reason}, {"candidates", cands}};
     std::fputs(report == "full" ? sel->fit.full_report().c_str() : sel->fit.brief_report().c_str(),
                stderr);
     std::fputs(sel->reason.c_str(), stderr);
+    fitted_model = sel->fit.model;
+    fitted_params = sel->fit.params;
   } else {
     auto model = brdf::make_model(model_name);
     if (!model) return fail(model.error().message, 2);
     auto s = brdf::fit(*model, *data, options);
     if (!s) return fail(s.error().message);
     j = summary_json(*s);
+    fitted_model = s->model;
+    fitted_params = s->params;
     std::fputs(report == "full" ? s->full_report().c_str() : s->brief_report().c_str(), stderr);
   }
   j["samples"] = samples_path;
@@ -193,6 +310,12 @@ int main(int argc, char** argv) {
     std::ofstream out(output, std::ios::binary | std::ios::trunc);
     out << text;
     if (!out) return fail(output + ": cannot write");
+  }
+  if (req.any()) {
+    auto model = brdf::make_model(fitted_model);
+    if (!model) return fail(model.error().message);
+    auto r = run_exports(req, *model, fitted_params, &*data);
+    if (!r) return fail(r.error().message);
   }
   return 0;
 }

@@ -1,1 +1,6 @@
-# plot: filled in by its module's work (see docs/architecture.md).
+# gonio::plot: pictures of a fit (plane-of-incidence slices against the samples, rendered
+# spheres), drawn with OpenCV's imgproc and written as PNG with imgcodecs.
+gonio_add_library(plot
+  SOURCES src/axes.cc src/slices.cc src/sphere.cc src/fit_plots.cc
+  PUBLIC_DEPS gonio::brdf OpenCV::core
+  PRIVATE_DEPS OpenCV::imgproc OpenCV::imgcodecs)

@@ -23,3 +23,7 @@ gonio_add_test(brdf_sample_file_test SOURCES sample_file_test.cc LABEL unit DEPS
 gonio_add_test(brdf_fitter_test SOURCES fitter_test.cc LABEL unit DEPS gonio::brdf)
 gonio_add_test(brdf_model_selection_test SOURCES model_selection_test.cc LABEL unit
                DEPS gonio::brdf)
+
+# Exports of a fit: MERL tables, Mitsuba 3 and pbrt-v4 materials.
+gonio_add_test(brdf_material_export_test SOURCES material_export_test.cc LABEL unit
+               DEPS gonio::brdf pugixml::pugixml)

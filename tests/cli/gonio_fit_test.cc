@@ -1,9 +1,12 @@
 // gonio-fit as a program: a fit written as the result JSON of REFERENCE.md §5, --model auto
-// with its reasons, --eval back to a sample file, and bad input refused with the rows.
+// with its reasons, --eval back to a sample file, bad input refused with the rows, and the
+// exports (MERL, Mitsuba 3, pbrt-v4) and plots after a fit or --from a result.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -12,8 +15,8 @@
 namespace gonio::testing {
 namespace {
 
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 
 // Directions of a sweep: half around the mirror direction.
 std::string directions_file(const TempDir& dir, int n) {
@@ -50,7 +53,8 @@ std::vector<double> brdf_column(const std::string& csv) {
     pos = eol == std::string::npos ? csv.size() : eol + 1;
     if (line.empty() || line[0] == '#' || line[0] == 't') continue;
     std::size_t at = 0;
-    for (int c = 0; c < 4; ++c) at = line.find(',', at) + 1;
+    for (int c = 0; c < 4; ++c)
+      at = line.find(',', at) + 1;
     out.push_back(std::stod(line.substr(at)));
   }
   return out;
@@ -101,8 +105,8 @@ TEST_F(GonioFit, FitsAndWritesTheResultJson) {
   // And the result evaluates back to the data.
   const CommandResult e = gonio_fit({"--eval", dir_.file("fit.json"), dir_.file("samples.csv")});
   ASSERT_EQ(e.exit_code, 0) << e.out;
-  const std::vector<double> fitted = brdf_column(e.out), measured =
-                                        brdf_column(read_file(dir_.file("samples.csv")));
+  const std::vector<double> fitted = brdf_column(e.out),
+                            measured = brdf_column(read_file(dir_.file("samples.csv")));
   ASSERT_EQ(fitted.size(), 1500u);
   ASSERT_EQ(fitted.size(), measured.size());
   for (std::size_t i = 0; i < fitted.size(); ++i)
@@ -141,10 +145,74 @@ TEST_F(GonioFit, BadInputIsRefusedWithTheRows) {
   r = gonio_fit({dir_.file("two.csv"), "--model", "lambert+ggx"});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("1 samples for a model with 3 parameters"));
-  write_file(dir_.file("broken.json"), R"({"model": "lambert+ggx", "params": {"lambert.rho": 0.3}})");
+  write_file(dir_.file("broken.json"),
+             R"({"model": "lambert+ggx", "params": {"lambert.rho": 0.3}})");
   r = gonio_fit({"--eval", dir_.file("broken.json"), dir_.file("samples.csv")});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("params.ggx.ks: missing or not a number"));
+}
+
+TEST_F(GonioFit, FitThenExportsAndPlots) {
+  const CommandResult r = gonio_fit(
+      {dir_.file("samples.csv"), "--model", "lambert+ggx", "-o", dir_.file("fit.json"), "--threads",
+       "2", "--export-merl", dir_.file("fit.binary"), "--export-mitsuba", dir_.file("fit.xml"),
+       "--export-pbrt", dir_.file("fit.pbrt"), "--plot", dir_.file("plots")});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(std::filesystem::file_size(dir_.file("fit.binary")), 34992012u);
+  const std::string xml = read_file(dir_.file("fit.xml"));
+  EXPECT_THAT(xml, HasSubstr("<bsdf type=\"blendbsdf\" id=\"gonio_fit\">"));
+  EXPECT_THAT(xml, HasSubstr("<float name=\"weight\" value=\"0.5"));  // ggx.ks
+  EXPECT_THAT(xml, HasSubstr("<float name=\"alpha\" value=\"0.15"));
+  const std::string pbrt = read_file(dir_.file("fit.pbrt"));
+  EXPECT_THAT(pbrt, HasSubstr("\"float roughness\" [ 0.15"));
+  EXPECT_THAT(pbrt, HasSubstr("\"bool remaproughness\" false"));
+  // The approximations of the pbrt mapping are said on stderr too.
+  EXPECT_THAT(r.out, HasSubstr("fit.pbrt: approximate: pbrt-v4 uses the height-correlated"));
+  for (const char* png : {"plots/slices.png", "plots/spheres.png"}) {
+    const std::string bytes = read_file(dir_.file(png));
+    ASSERT_GT(bytes.size(), 1000u) << png;
+    EXPECT_EQ(bytes.substr(1, 3), "PNG") << png;
+  }
+}
+
+TEST_F(GonioFit, ExportsFromAnExistingResult) {
+  const CommandResult r =
+      gonio_fit({"--from", dir_.file("truth.json"), "--export-mitsuba", dir_.file("t.xml"),
+                 "--plot", dir_.file("p"), dir_.file("samples.csv")});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(read_file(dir_.file("t.xml")), HasSubstr("<float name=\"alpha\" value=\"0.15\"/>"));
+  EXPECT_TRUE(std::filesystem::exists(dir_.file("p/spheres.png")));
+  // --plot with --from and neither SAMPLES.csv nor a "samples" entry in the result.
+  const CommandResult n = gonio_fit({"--from", dir_.file("truth.json"), "--plot", dir_.file("q")});
+  EXPECT_EQ(n.exit_code, 2);
+  EXPECT_THAT(n.out, HasSubstr("--plot with --from: give SAMPLES.csv"));
+  const CommandResult none = gonio_fit({"--from", dir_.file("truth.json")});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_THAT(none.out, HasSubstr("--from needs --export-merl"));
+}
+
+TEST_F(GonioFit, RefusedExportsExitNonZeroWithOneLine) {
+  write_file(dir_.file("aniso.json"),
+             R"({"model": "lambert+ggx_aniso",
+                 "params": {"lambert.rho": 0.2, "ggx_aniso.ks": 0.5, "ggx_aniso.alpha_x": 0.1,
+                            "ggx_aniso.alpha_y": 0.3, "ggx_aniso.aniso_angle_deg": 0}})");
+  CommandResult r =
+      gonio_fit({"--from", dir_.file("aniso.json"), "--export-merl", dir_.file("a.binary")});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("--export-merl"));
+  EXPECT_THAT(r.out, HasSubstr("anisotropic"));
+  EXPECT_THAT(r.out, HasSubstr("a MERL table is isotropic (it has no phi_h axis)"));
+  EXPECT_FALSE(std::filesystem::exists(dir_.file("a.binary")));
+  write_file(dir_.file("ward.json"),
+             R"({"model": "ward", "params": {"ward.ks": 0.5, "ward.alpha": 0.2}})");
+  r = gonio_fit({"--from", dir_.file("ward.json"), "--export-pbrt", dir_.file("w.pbrt")});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("component 'ward' has no counterpart in pbrt-v4"));
+  r = gonio_fit({"--from", dir_.file("ward.json"), "--model", "ggx", "--export-pbrt", "x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.out, HasSubstr("--from and --model exclude each other"));
 }
 
 }  // namespace
