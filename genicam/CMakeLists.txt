@@ -1,1 +1,17 @@
-# genicam: filled in by its module's work (see docs/architecture.md).
+# genicam: a GenApi subset. A camera's GenICam XML (plain or zipped) parsed into a node map,
+# read and written through a Port; pure C++, no transport (docs/genicam.md).
+gonio_add_library(genicam
+  SOURCES
+    src/formula.cc
+    src/xml_loader.cc
+    src/graph_check.cc
+    src/node_eval.cc
+    src/node_map.cc
+    src/unzip.cc
+  PUBLIC_DEPS gonio::common
+  PRIVATE_DEPS pugixml::pugixml PkgConfig::LIBZIP)
+# In the clang sanitiser build, instrument the library for coverage so that libFuzzer
+# (fuzz/genicam_xml_fuzz.cc) is guided by the parser's branches, not only the target's.
+if(GONIO_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  target_compile_options(gonio_genicam PRIVATE -fsanitize=fuzzer-no-link)
+endif()

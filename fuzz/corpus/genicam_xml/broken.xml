@@ -1,0 +1,1 @@
+<RegisterDescription><Integer Name="A"><pValue>A</pValue></Integer></RegisterDescription>
