@@ -29,6 +29,12 @@ function(gonio_add_library name)
                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(gonio_${name} PUBLIC ${ARG_PUBLIC_DEPS}
                                       PRIVATE gonio_build_flags ${ARG_PRIVATE_DEPS})
+  # In the clang sanitiser build the libraries carry libFuzzer's coverage instrumentation,
+  # so that the fuzz targets (fuzz/) are guided by the parsers' branches and not only by
+  # their own; the sanitiser runtime provides the callbacks for every other executable.
+  if(GONIO_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    target_compile_options(gonio_${name} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
 endfunction()
 
 # gonio_add_program(NAME SOURCES... DEPS ...): an executable named NAME.

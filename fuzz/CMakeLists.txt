@@ -1,6 +1,11 @@
 # libFuzzer targets (clang only): each feeds arbitrary bytes to a parser of device input and
-# must never crash, hang or leak. Built in the clang sanitiser build; scripts/test.sh runs
-# each for a bounded number of inputs from its seed corpus.
+# must never crash, hang or leak. Built in the clang sanitiser build, where each is also a
+# test of label `fuzz`: a fixed number of runs from a fixed seed, starting from its seed
+# corpus in fuzz/corpus/<name without _fuzz>/ (new inputs go to a scratch folder in the
+# build tree, never into the source tree). Longer runs by hand:
+#   build/ci-clang-asan/fuzz/NAME -max_total_time=600 fuzz/corpus/<corpus>
+set(GONIO_FUZZ_RUNS 20000 CACHE STRING "libFuzzer runs per fuzz test")
+
 function(gonio_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -8,5 +13,13 @@ function(gonio_add_fuzzer name)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_libraries(${name} PRIVATE gonio_build_flags ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+  if(GONIO_BUILD_TESTS)
+    string(REGEX REPLACE "_fuzz$" "" corpus ${name})
+    set(scratch ${CMAKE_BINARY_DIR}/fuzz/scratch/${name})
+    add_test(NAME ${name}
+      COMMAND sh -c "rm -rf '${scratch}' && mkdir -p '${scratch}' && exec '$<TARGET_FILE:${name}>' -seed=1 -runs=${GONIO_FUZZ_RUNS} -rss_limit_mb=2048 -timeout=10 '${scratch}' '${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus}'")
+    set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endif()
 endfunction()
+
 gonio_add_fuzzer(genicam_xml_fuzz SOURCES genicam_xml_fuzz.cc DEPS gonio::genicam)

@@ -10,8 +10,3 @@ gonio_add_library(genicam
     src/unzip.cc
   PUBLIC_DEPS gonio::common
   PRIVATE_DEPS pugixml::pugixml PkgConfig::LIBZIP)
-# In the clang sanitiser build, instrument the library for coverage so that libFuzzer
-# (fuzz/genicam_xml_fuzz.cc) is guided by the parser's branches, not only the target's.
-if(GONIO_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  target_compile_options(gonio_genicam PRIVATE -fsanitize=fuzzer-no-link)
-endif()
