@@ -11,3 +11,9 @@ gonio_add_program(gonio-bench-motion
     sample_stats.cc
   DEPS gonio::motion gonio::sim gonio::drivers gonio::common CLI11::CLI11)
 
+
+# gonio-bench-u3v: frame throughput through the U3V socket transport (MB/s), and the
+# largest SOCK_SEQPACKET message the machine carries (--probe).
+gonio_add_program(gonio-bench-u3v
+  SOURCES u3v_bench.cc
+  DEPS gonio::u3v gonio::sim)

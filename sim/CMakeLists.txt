@@ -12,3 +12,6 @@ gonio_add_library(sim
     src/simulator.cc
   PUBLIC_DEPS gonio::common gonio::drivers
   PRIVATE_DEPS gonio::instrument spdlog::spdlog)
+# The device side of USB3 Vision (issue 3): a generic U3V device over local sockets.
+target_sources(gonio_sim PRIVATE src/u3v_device.cc)
+target_link_libraries(gonio_sim PUBLIC gonio::u3v)
