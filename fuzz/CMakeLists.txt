@@ -23,3 +23,4 @@ function(gonio_add_fuzzer name)
 endfunction()
 
 gonio_add_fuzzer(genicam_xml_fuzz SOURCES genicam_xml_fuzz.cc DEPS gonio::genicam)
+gonio_add_fuzzer(u3v_packets_fuzz SOURCES u3v_packets_fuzz.cc DEPS gonio::u3v)
