@@ -11,3 +11,9 @@ gonio_add_program(gonio-bench-motion
     sample_stats.cc
   DEPS gonio::motion gonio::sim gonio::drivers gonio::common CLI11::CLI11)
 
+
+# gonio-bench-render: render time per full frame of the simulated camera (scene and sensor
+# model) for lambert, lambert+ggx and a MERL table, single and all threads.
+gonio_add_program(gonio-bench-render
+  SOURCES camera_render_bench.cc
+  DEPS gonio::sim gonio::brdf)

@@ -12,3 +12,8 @@ gonio_add_library(sim
     src/simulator.cc
   PUBLIC_DEPS gonio::common gonio::drivers
   PRIVATE_DEPS gonio::instrument spdlog::spdlog)
+
+# The simulated camera's scene renderer and sensor model (issue 3): camera_scene.h and
+# sensor_model.h, independent of the USB3 Vision device side.
+target_sources(gonio_sim PRIVATE src/camera_material.cc src/camera_scene.cc src/sensor_model.cc)
+target_link_libraries(gonio_sim PUBLIC gonio::brdf gonio::kinematics)

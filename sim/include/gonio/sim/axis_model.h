@@ -80,15 +80,15 @@ class AxisModel {
   AxisRefusal start_move(double target, double velocity, double accel);
   AxisRefusal start_home();
   void set_stop_held(bool held);  // STOP is level-triggered: decelerate and hold
-  void stop();                     // decelerate to rest once
-  void quick_stop();               // maximum deceleration, then disable, fault 5
-  void emergency_stop();           // as quick stop
+  void stop();                    // decelerate to rest once
+  void quick_stop();              // maximum deceleration, then disable, fault 5
+  void emergency_stop();          // as quick stop
   void reset_fault();
 
   // Fault injection.
-  void inject_stall();                   // the motor stops following: a following error soon
+  void inject_stall();                     // the motor stops following: a following error soon
   void inject_limit_after(double counts);  // a limit switch this far ahead of the current position
-  void inject_fault(AxisFault fault);    // e.g. over-temperature or watchdog
+  void inject_fault(AxisFault fault);      // e.g. over-temperature or watchdog
   // Stiction: for the next `moves` moves the servo stops `counts` short of the target and
   // the drive still reports in position (its window is wider than the host's deadband).
   void inject_stiction(double counts, int moves);
@@ -120,11 +120,11 @@ class AxisModel {
   AxisPhysics physics_;
   std::mutex mutex_;
 
-  double t_ = 0;        // simulated time the state refers to
-  double cmd_ = 0;      // profile (commanded) position, raw frame
+  double t_ = 0;    // simulated time the state refers to
+  double cmd_ = 0;  // profile (commanded) position, raw frame
   double cmd_v_ = 0;
-  double actual_ = 0;   // encoder position, raw frame, before quantisation
-  double offset_ = 0;   // raw = host + offset
+  double actual_ = 0;  // encoder position, raw frame, before quantisation
+  double offset_ = 0;  // raw = host + offset
   double target_host_ = 0;
   std::optional<Profile> profile_;
   bool homing_ = false;

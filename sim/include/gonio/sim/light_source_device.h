@@ -41,9 +41,9 @@ struct LightSourcePhysics {
   double warmup_s = 30;            // time constant of the warm-up after switching on
   double drift_amplitude = 0.002;  // relative
   double drift_period_s = 600;
-  double drift_phase = 0;           // radians
-  double nominal_output_w = 1.0;    // optical output at 100 %, fully warm
-  double monitor_fraction = 1e-3;   // share of the output reaching the photodiode
+  double drift_phase = 0;          // radians
+  double nominal_output_w = 1.0;   // optical output at 100 %, fully warm
+  double monitor_fraction = 1e-3;  // share of the output reaching the photodiode
   double responsivity_a_per_w = 0.5;
   double noise_rel = 1e-4;  // relative standard deviation of a monitor reading
   std::uint64_t seed = 1;

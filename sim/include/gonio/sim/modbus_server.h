@@ -38,10 +38,10 @@ namespace gonio::sim {
 
 // Fault injection, settable at any time from another thread.
 struct BusFaults {
-  std::atomic<int> delay_ms{0};        // before every reply
-  std::atomic<int> drop_next{0};       // the next N requests get no reply
-  std::atomic<int> bad_crc_next{0};    // RTU: the next N replies carry a wrong CRC
-  std::atomic<int> exception_next{0};  // the next N requests get exception 06 (device busy)
+  std::atomic<int> delay_ms{0};           // before every reply
+  std::atomic<int> drop_next{0};          // the next N requests get no reply
+  std::atomic<int> bad_crc_next{0};       // RTU: the next N replies carry a wrong CRC
+  std::atomic<int> exception_next{0};     // the next N requests get exception 06 (device busy)
   std::atomic<bool> disconnected{false};  // TCP: connections closed and refused; RTU: silent
 };
 
@@ -60,7 +60,7 @@ class ModbusServer {
 
   // Listens on host:port (port 0: any free port, see port()).
   static Result<std::unique_ptr<ModbusServer>> start_tcp(const std::string& host, int port,
-                                                          Units units);
+                                                         Units units);
   // Serves RTU on the master side of `pty`.
   static Result<std::unique_ptr<ModbusServer>> start_rtu(Pty pty, Units units);
 
@@ -84,8 +84,7 @@ class ModbusServer {
   std::string listen_error() const;
 
   // Processes one request PDU for `unit`; returns the response PDU (or empty: no reply).
-  std::vector<std::uint8_t> handle_pdu(int unit, const std::vector<std::uint8_t>& pdu,
-                                       bool is_tcp);
+  std::vector<std::uint8_t> handle_pdu(int unit, const std::vector<std::uint8_t>& pdu, bool is_tcp);
 
  private:
   ModbusServer() = default;

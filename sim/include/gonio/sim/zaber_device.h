@@ -39,7 +39,7 @@ namespace gonio::sim {
 
 struct ZaberDeviceConfig {
   int device = 1;
-  double speed_scale = 1.6384;         // maxspeed data per count/s
+  double speed_scale = 1.6384;          // maxspeed data per count/s
   double accel_scale = 1.6384 / 10000;  // accel data per count/s²
   // Zaber's limit.min / limit.max: targets outside are rejected BADDATA. Off for a
   // continuous rotary stage.
