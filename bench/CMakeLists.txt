@@ -17,3 +17,9 @@ gonio_add_program(gonio-bench-motion
 gonio_add_program(gonio-bench-u3v
   SOURCES u3v_bench.cc
   DEPS gonio::u3v gonio::sim)
+
+# gonio-bench-render: render time per full frame of the simulated camera (scene and sensor
+# model) for lambert, lambert+ggx and a MERL table, single and all threads.
+gonio_add_program(gonio-bench-render
+  SOURCES camera_render_bench.cc
+  DEPS gonio::sim gonio::brdf)

@@ -15,3 +15,8 @@ gonio_add_library(sim
 # The device side of USB3 Vision (issue 3): a generic U3V device over local sockets.
 target_sources(gonio_sim PRIVATE src/u3v_device.cc)
 target_link_libraries(gonio_sim PUBLIC gonio::u3v)
+
+# The simulated camera's scene renderer and sensor model (issue 3): camera_scene.h and
+# sensor_model.h, independent of the USB3 Vision device side.
+target_sources(gonio_sim PRIVATE src/camera_material.cc src/camera_scene.cc src/sensor_model.cc)
+target_link_libraries(gonio_sim PUBLIC gonio::brdf gonio::kinematics)
