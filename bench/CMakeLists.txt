@@ -11,3 +11,16 @@ gonio_add_program(gonio-bench-motion
     sample_stats.cc
   DEPS gonio::motion gonio::sim gonio::drivers gonio::common CLI11::CLI11)
 
+
+# gonio-bench-fit: fit time against held-out error, gonio's Ceres fitter against a scipy
+# least_squares baseline (scipy_fit_baseline.py, run with Debian's /usr/bin/python3) on the
+# identical synthetic data, both as whole processes (bench/README.md,
+# docs/fitting-benchmark.md).
+gonio_add_program(gonio-bench-fit
+  SOURCES
+    fit_bench_main.cc
+    fit_bench.cc
+    fit_bench_data.cc
+  DEPS gonio::brdf gonio::common CLI11::CLI11)
+target_compile_definitions(gonio-bench-fit PRIVATE
+  GONIO_BENCH_SCIPY_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/scipy_fit_baseline.py")

@@ -5,5 +5,6 @@ gonio_add_library(brdf
   SOURCES src/parameter.cc src/specs.cc src/lambert.cc src/phong.cc src/ward.cc
           src/fresnel.cc src/cook_torrance.cc src/ashikhmin_shirley.cc src/lafortune.cc
           src/half_difference.cc src/merl.cc src/model.cc src/factory.cc
-          src/sample_file.cc src/fitter.cc src/model_selection.cc
+          src/sample_file.cc src/fitter.cc src/fitter_starts.cc
+          src/model_selection.cc
   PUBLIC_DEPS gonio::common Ceres::ceres)

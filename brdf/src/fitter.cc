@@ -7,14 +7,21 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <thread>
 
+#include "fitter_starts.h"
 #include "gonio/brdf/jet.h"
 #include "gonio/brdf/parameter.h"
 
 namespace gonio::brdf {
 namespace {
+
+using internal::generate_starts;
+using internal::linear_scales;
+using internal::solve_scales;
+using internal::subsample;
 
 using Clock = std::chrono::steady_clock;
 
@@ -23,6 +30,7 @@ struct SampleTerms {
   double f;      // measurement
   double scale;  // multiplies the raw residual: sqrt(weight) / σ-of-the-space
   double cos_i;  // for kCosineL2
+  double log_f;  // log(ε + f), for kLog
 };
 
 template <typename T>
@@ -56,7 +64,7 @@ T residual(const T& m, const SampleTerms& s, const FitOptions& o) {
   T r(0.0);
   switch (o.loss) {
     case FitLoss::kLog:
-      r = (log(o.epsilon + m) - std::log(o.epsilon + s.f)) * s.scale;
+      r = (log(o.epsilon + m) - s.log_f) * s.scale;
       break;
     case FitLoss::kRelative:
       r = (m - s.f) * (s.scale / (o.epsilon + s.f));
@@ -75,6 +83,7 @@ std::vector<SampleTerms> sample_terms(const FitData& d, const FitOptions& o) {
   for (std::size_t i = 0; i < d.size(); ++i) {
     SampleTerms& t = terms[i];
     t.f = d.f[i];
+    t.log_f = std::log(o.epsilon + d.f[i]);
     t.cos_i = d.wi[i].z;
     t.scale = d.weight.empty() ? 1.0 : std::sqrt(d.weight[i]);
     if (sigma) {
@@ -99,12 +108,30 @@ class BlockResidual {
   bool operator()(T const* const* u, T* r) const {
     const auto& specs = model_.parameters();
     std::vector<T> p(specs.size());
-    for (std::size_t j = 0; j < specs.size(); ++j) p[j] = from_unconstrained(specs[j], u[0][j]);
+    for (std::size_t j = 0; j < specs.size(); ++j)
+      p[j] = from_unconstrained(specs[j], u[0][j]);
     for (std::size_t i = begin_; i < end_; ++i) {
       const T m = model_.eval(p.data(), data_.wi[i], data_.wo[i]);
       r[i - begin_] = residual(m, terms_[i], options_);
     }
     return true;
+  }
+
+  // Residuals and their row-major Jacobian (end − begin) × P for P <= kJetStride: one Jet
+  // pass, written straight into Ceres's buffers.
+  void jacobian(const double* u, double* r, double* jac) const {
+    const auto& specs = model_.parameters();
+    const std::size_t P = specs.size();
+    Jet p[kJetStride];
+    for (std::size_t j = 0; j < P; ++j)
+      p[j] = from_unconstrained(specs[j], Jet(u[j], static_cast<int>(j)));
+    for (std::size_t i = begin_; i < end_; ++i) {
+      const Jet res = residual(model_.eval(p, data_.wi[i], data_.wo[i]), terms_[i], options_);
+      r[i - begin_] = res.a;
+      double* row = jac + (i - begin_) * P;
+      for (std::size_t j = 0; j < P; ++j)
+        row[j] = res.v[static_cast<Eigen::Index>(j)];
+    }
   }
 
  private:
@@ -115,14 +142,52 @@ class BlockResidual {
   std::size_t begin_, end_;
 };
 
+// The cost function of one block. Models with at most kJetStride parameters (one Jet pass)
+// get BlockCost, which evaluates the Jets itself; that is what
+// ceres::DynamicAutoDiffCostFunction does too, without its per-call copies of the
+// parameters and the residuals into Jet arrays. Larger models get DynamicAutoDiffCostFunction.
+class BlockCost final : public ceres::CostFunction {
+ public:
+  BlockCost(BlockResidual residual, int num_parameters, int num_residuals)
+      : residual_(std::move(residual)) {
+    mutable_parameter_block_sizes()->push_back(num_parameters);
+    set_num_residuals(num_residuals);
+  }
+  bool Evaluate(double const* const* u, double* r, double** jacobians) const override {
+    if (jacobians == nullptr || jacobians[0] == nullptr) return residual_(u, r);
+    residual_.jacobian(u[0], r, jacobians[0]);
+    return true;
+  }
+
+ private:
+  BlockResidual residual_;
+};
+
+std::unique_ptr<ceres::CostFunction> make_block_cost(const Model& model, const FitData& d,
+                                                     const std::vector<SampleTerms>& terms,
+                                                     const FitOptions& o, std::size_t begin,
+                                                     std::size_t end) {
+  const int P = model.num_parameters();
+  const int m = static_cast<int>(end - begin);
+  BlockResidual residual(model, d, terms, o, begin, end);
+  if (P <= kJetStride) return std::make_unique<BlockCost>(residual, P, m);
+  auto cost = std::make_unique<ceres::DynamicAutoDiffCostFunction<BlockResidual, kJetStride>>(
+      new BlockResidual(residual));
+  cost->AddParameterBlock(P);
+  cost->SetNumResiduals(m);
+  return cost;
+}
+
 std::vector<double> to_u(const Model& model, const std::vector<double>& p) {
   std::vector<double> u(p.size());
-  for (std::size_t j = 0; j < p.size(); ++j) u[j] = to_unconstrained(model.parameters()[j], p[j]);
+  for (std::size_t j = 0; j < p.size(); ++j)
+    u[j] = to_unconstrained(model.parameters()[j], p[j]);
   return u;
 }
 std::vector<double> from_u(const Model& model, const std::vector<double>& u) {
   std::vector<double> p(u.size());
-  for (std::size_t j = 0; j < u.size(); ++j) p[j] = from_unconstrained(model.parameters()[j], u[j]);
+  for (std::size_t j = 0; j < u.size(); ++j)
+    p[j] = from_unconstrained(model.parameters()[j], u[j]);
   return p;
 }
 
@@ -136,168 +201,69 @@ double cost_at(const Model& model, const std::vector<double>& p, const FitData& 
   return std::isfinite(c) ? 0.5 * c : HUGE_VAL;
 }
 
-// A parameter is a component's linear scale when doubling it doubles the component
-// everywhere (checked at a few directions) and zero makes it vanish.
-std::vector<int> linear_scales(const Model& model) {
-  std::vector<int> scales(static_cast<std::size_t>(model.num_components()), -1);
-  const std::vector<double> p0 = model.default_parameters();
-  const Vec3<double> dirs[][2] = {
-      {direction_from_angles_deg(10, 0), direction_from_angles_deg(20, 180)},
-      {direction_from_angles_deg(45, 30), direction_from_angles_deg(45, 210)},
-      {direction_from_angles_deg(60, 0), direction_from_angles_deg(30, 90)},
-      {direction_from_angles_deg(5, 0), direction_from_angles_deg(5, 180)},
-      {direction_from_angles_deg(70, 10), direction_from_angles_deg(70, 190)},
+// The covariance (JᵀJ)⁻¹ of the fit in unconstrained variables u, as ceres::Covariance's
+// DENSE_SVD computes it (Ceres's rule for rank deficiency included: a singular value of J
+// below sqrt(1e-14) of the largest), but without holding J: each thread evaluates its
+// blocks' Jacobians and folds them into a P × P triangular factor R with JᵀJ = RᵀR
+// (a tall-skinny QR, stacking R on each new block and factoring again), and the SVD of R
+// gives J's singular values and right singular vectors. For 10⁶ samples this costs one
+// Jacobian pass instead of a dense SVD of a 10⁶ × P matrix. Empty when rank-deficient or
+// not finite.
+std::vector<double> covariance_in_u(const Model& model, const FitData& d,
+                                    const std::vector<SampleTerms>& terms, const FitOptions& o,
+                                    const std::vector<double>& u, int threads) {
+  const int P = model.num_parameters();
+  const std::size_t bs = static_cast<std::size_t>(o.block_size);
+  const std::size_t blocks = (d.size() + bs - 1) / bs;
+  const std::size_t workers = std::clamp<std::size_t>(static_cast<std::size_t>(threads), 1, blocks);
+  std::vector<Eigen::MatrixXd> partial(workers);
+  std::vector<char> finite(workers, 1);
+  auto work = [&](std::size_t t) {
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    Eigen::MatrixXd r(0, P);
+    std::vector<double> res(bs);
+    RowMajor jac(static_cast<Eigen::Index>(bs), P);
+    for (std::size_t b = t; b < blocks; b += workers) {  // static: the result is reproducible
+      const std::size_t begin = b * bs, end = std::min(d.size(), begin + bs);
+      const auto m = static_cast<Eigen::Index>(end - begin);
+      const auto cost = make_block_cost(model, d, terms, o, begin, end);
+      const double* params[] = {u.data()};
+      double* jacobians[] = {jac.data()};
+      if (!cost->Evaluate(params, res.data(), jacobians) || !jac.topRows(m).allFinite()) {
+        finite[t] = 0;
+        return;
+      }
+      Eigen::MatrixXd stacked(r.rows() + m, P);
+      stacked << r, jac.topRows(m);
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(stacked);
+      const Eigen::Index k = std::min<Eigen::Index>(P, stacked.rows());
+      r = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
+    }
+    partial[t] = std::move(r);
   };
-  for (int c = 0; c < model.num_components(); ++c) {
-    const Component& comp = model.component(c);
-    const auto& specs = comp.parameters();
-    const double* base = p0.data() + model.offset(c);
-    for (int j = 0; j < comp.num_parameters(); ++j) {
-      const ParameterSpec& s = specs[static_cast<std::size_t>(j)];
-      if (s.transform != Transform::kIdentity || s.period > 0 || s.lower != 0.0) continue;
-      std::vector<double> p(base, base + comp.num_parameters());
-      const double v = p[static_cast<std::size_t>(j)] > 0 ? p[static_cast<std::size_t>(j)] : 0.5;
-      bool linear = true, nonzero = false;
-      for (const auto& d : dirs) {
-        p[static_cast<std::size_t>(j)] = v;
-        const double f1 = comp.eval(p.data(), d[0], d[1]);
-        p[static_cast<std::size_t>(j)] = 2 * v;
-        const double f2 = comp.eval(p.data(), d[0], d[1]);
-        p[static_cast<std::size_t>(j)] = 0;
-        const double f0 = comp.eval(p.data(), d[0], d[1]);
-        nonzero = nonzero || f1 > 0;
-        if (std::abs(f2 - 2 * f1) > 1e-9 * std::abs(f1) + 1e-300 || f0 != 0) linear = false;
-      }
-      if (linear && nonzero) {
-        scales[static_cast<std::size_t>(c)] = model.offset(c) + j;
-        break;
-      }
-    }
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < workers; ++t)
+    pool.emplace_back(work, t);
+  work(0);
+  for (std::thread& th : pool)
+    th.join();
+  if (std::find(finite.begin(), finite.end(), 0) != finite.end()) return {};
+  Eigen::Index rows = 0;
+  for (const auto& r : partial)
+    rows += r.rows();
+  Eigen::MatrixXd all(rows, P);
+  for (Eigen::Index at = 0; const auto& r : partial) {
+    all.middleRows(at, r.rows()) = r;
+    at += r.rows();
   }
-  return scales;
-}
-
-// Non-negative least squares min |A x − b|, x ≥ 0 (Lawson and Hanson 1974, ch. 23), for
-// the handful of component scales.
-Eigen::VectorXd nnls(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
-  const Eigen::Index n = A.cols();
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  std::vector<bool> passive(static_cast<std::size_t>(n), false);
-  for (int outer = 0; outer < 3 * n + 3; ++outer) {
-    const Eigen::VectorXd w = A.transpose() * (b - A * x);
-    Eigen::Index best = -1;
-    double wmax = 1e-12 * (1 + w.cwiseAbs().maxCoeff());
-    for (Eigen::Index j = 0; j < n; ++j)
-      if (!passive[static_cast<std::size_t>(j)] && w(j) > wmax) {
-        wmax = w(j);
-        best = j;
-      }
-    if (best < 0) break;
-    passive[static_cast<std::size_t>(best)] = true;
-    for (int inner = 0; inner < 3 * n + 3; ++inner) {
-      std::vector<Eigen::Index> idx;
-      for (Eigen::Index j = 0; j < n; ++j)
-        if (passive[static_cast<std::size_t>(j)]) idx.push_back(j);
-      Eigen::MatrixXd Ap(A.rows(), static_cast<Eigen::Index>(idx.size()));
-      for (std::size_t k = 0; k < idx.size(); ++k) Ap.col(static_cast<Eigen::Index>(k)) = A.col(idx[k]);
-      const Eigen::VectorXd z = Ap.colPivHouseholderQr().solve(b);
-      bool feasible = true;
-      for (Eigen::Index k = 0; k < z.size(); ++k) feasible = feasible && z(k) > 0;
-      if (feasible) {
-        x.setZero();
-        for (std::size_t k = 0; k < idx.size(); ++k) x(idx[k]) = z(static_cast<Eigen::Index>(k));
-        break;
-      }
-      double alpha = 1;
-      for (std::size_t k = 0; k < idx.size(); ++k) {
-        const double zk = z(static_cast<Eigen::Index>(k)), xk = x(idx[k]);
-        if (zk <= 0 && xk - zk > 0) alpha = std::min(alpha, xk / (xk - zk));
-      }
-      for (std::size_t k = 0; k < idx.size(); ++k) {
-        const double zk = z(static_cast<Eigen::Index>(k));
-        x(idx[k]) += alpha * (zk - x(idx[k]));
-        if (x(idx[k]) <= 1e-15) {
-          x(idx[k]) = 0;
-          passive[static_cast<std::size_t>(idx[k])] = false;
-        }
-      }
-    }
-  }
-  return x;
-}
-
-// Sets the linear scales of `p` from the data (weighted relative least squares on a
-// subsample), keeping the other parameters.
-void solve_scales(const Model& model, const std::vector<int>& scales, std::vector<double>* p,
-                  const FitData& d, const FitOptions& o) {
-  std::vector<int> cols;
-  for (int s : scales)
-    if (s >= 0) cols.push_back(s);
-  if (cols.empty()) return;
-  const std::size_t stride = std::max<std::size_t>(1, d.size() / 4000);
-  const std::size_t rows = (d.size() + stride - 1) / stride;
-  Eigen::MatrixXd A(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols.size()));
-  Eigen::VectorXd b(static_cast<Eigen::Index>(rows));
-  // The rest of the model (components without a scale) is subtracted from the data.
-  std::vector<double> q = *p;
-  for (int s : cols) q[static_cast<std::size_t>(s)] = 0;
-  for (std::size_t r = 0, i = 0; i < d.size(); i += stride, ++r) {
-    const double w = 1.0 / (o.epsilon + d.f[i]);
-    const double rest = model.eval(q.data(), d.wi[i], d.wo[i]);
-    b(static_cast<Eigen::Index>(r)) = w * (d.f[i] - rest);
-    for (std::size_t k = 0; k < cols.size(); ++k) {
-      std::vector<double> e = q;
-      e[static_cast<std::size_t>(cols[k])] = 1;
-      A(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) =
-          w * (model.eval(e.data(), d.wi[i], d.wo[i]) - rest);
-    }
-  }
-  const Eigen::VectorXd x = nnls(A, b);
-  for (std::size_t k = 0; k < cols.size(); ++k) {
-    const ParameterSpec& s = model.parameters()[static_cast<std::size_t>(cols[k])];
-    // Strictly inside the domain: a start exactly at a bound has no gradient to leave it.
-    const double lo = s.lower + 1e-6 * (std::isfinite(s.upper) ? s.upper - s.lower : 1.0);
-    double v = std::max(x(static_cast<Eigen::Index>(k)), lo);
-    if (std::isfinite(s.upper)) v = std::min(v, s.upper);
-    (*p)[static_cast<std::size_t>(cols[k])] = std::isfinite(v) ? v : s.default_value;
-  }
-}
-
-// Starting points: the nonlinear parameters spread over their domains, deterministically.
-std::vector<std::vector<double>> generate_starts(const Model& model, const std::vector<int>& scales,
-                                                 int count) {
-  const auto& specs = model.parameters();
-  const std::vector<double> p0 = model.default_parameters();
-  std::vector<std::vector<double>> starts;
-  for (int k = 0; k < count; ++k) {
-    std::vector<double> p = p0;
-    // A low-discrepancy position per parameter (golden-ratio sequence, shifted per index).
-    for (std::size_t j = 0; j < specs.size(); ++j) {
-      if (std::find(scales.begin(), scales.end(), static_cast<int>(j)) != scales.end()) continue;
-      const ParameterSpec& s = specs[j];
-      const double t =
-          k == 0 ? 0.5 : std::fmod(0.5 + (k * 0.6180339887498949) + 0.37 * static_cast<double>(j), 1.0);
-      switch (s.transform) {
-        case Transform::kLog: {
-          // Widths and exponents over 2.5 decades either side of the default.
-          const double d = s.default_value > 0 ? s.default_value : 1.0;
-          double v = d * std::pow(10.0, 5.0 * (t - 0.5));
-          if (std::isfinite(s.lower)) v = std::max(v, s.lower * 1.0001 + 1e-300);
-          if (std::isfinite(s.upper)) v = std::min(v, s.upper * 0.9999);
-          p[j] = v;
-          break;
-        }
-        case Transform::kLogistic:
-          p[j] = s.lower + (0.05 + 0.9 * t) * (s.upper - s.lower);
-          break;
-        case Transform::kIdentity:
-          if (s.period > 0) p[j] = s.default_value + t * s.period * 0.5;
-          break;
-      }
-    }
-    starts.push_back(std::move(p));
-  }
-  return starts;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(all, Eigen::ComputeFullV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  if (sv.size() < P || !(sv(0) > 0) || sv(P - 1) < std::sqrt(1e-14) * sv(0)) return {};
+  const Eigen::MatrixXd& v = svd.matrixV();
+  const Eigen::MatrixXd c = v * sv.cwiseAbs2().cwiseInverse().asDiagonal() * v.transpose();
+  std::vector<double> out(static_cast<std::size_t>(P * P));
+  Eigen::Map<Eigen::MatrixXd>(out.data(), P, P) = c;
+  return out;
 }
 
 struct Solved {
@@ -305,8 +271,36 @@ struct Solved {
   ceres::Solver::Summary summary;
 };
 
+// Within 1 % of the parameter's value (or 1e-9 absolute) of a bound that the fit enforces as
+// a Ceres bound (see solve_from).
+bool near_bound(const ParameterSpec& s, double v) {
+  const double tol = 1e-2 * std::abs(v) + 1e-9;
+  if (s.transform == Transform::kIdentity && s.period == 0)
+    return (std::isfinite(s.lower) && v - s.lower < tol) ||
+           (std::isfinite(s.upper) && s.upper - v < tol);
+  if (s.transform == Transform::kLog)
+    return (s.lower > 0 && v < s.lower * 1.01) || (std::isfinite(s.upper) && v > s.upper * 0.99);
+  return false;
+}
+
+// The solve ended usable and inside every bound that solve_from would have set.
+bool in_domain(const Model& model, const Solved& solved) {
+  const bool usable = solved.summary.termination_type == ceres::CONVERGENCE ||
+                      solved.summary.termination_type == ceres::NO_CONVERGENCE;
+  if (!usable || !std::isfinite(solved.summary.final_cost)) return false;
+  const std::vector<double> p = from_u(model, solved.u);
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    const ParameterSpec& s = model.parameters()[j];
+    if (!std::isfinite(p[j])) return false;
+    if (s.transform == Transform::kIdentity && s.period == 0 && !s.in_domain(p[j])) return false;
+    if (s.transform == Transform::kLog && !s.in_domain(p[j])) return false;
+  }
+  return true;
+}
+
 Solved solve_from(const Model& model, const FitData& d, const std::vector<SampleTerms>& terms,
-                  const FitOptions& o, const std::vector<double>& start, int threads) {
+                  const FitOptions& o, const std::vector<double>& start, int threads,
+                  bool all_of_subsampled = false, bool bounded = true) {
   Solved out;
   out.u = to_u(model, start);
   ceres::Problem::Options po;
@@ -315,17 +309,14 @@ Solved solve_from(const Model& model, const FitData& d, const std::vector<Sample
   const int P = model.num_parameters();
   for (std::size_t begin = 0; begin < d.size(); begin += static_cast<std::size_t>(o.block_size)) {
     const std::size_t end = std::min(d.size(), begin + static_cast<std::size_t>(o.block_size));
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<BlockResidual, kJetStride>(
-        new BlockResidual(model, d, terms, o, begin, end));
-    cost->AddParameterBlock(P);
-    cost->SetNumResiduals(static_cast<int>(end - begin));
-    problem.AddResidualBlock(cost, nullptr, out.u.data());
+    problem.AddResidualBlock(make_block_cost(model, d, terms, o, begin, end).release(), nullptr,
+                             out.u.data());
   }
   const auto& specs = model.parameters();
   // The valid domain as bounds in u: directly for identity parameters (scales, which must
   // reach their lower bound), through the log for log-transformed ones (a width or an
   // exponent beyond the formula's domain overflows). Logistic ones cannot leave theirs.
-  for (int j = 0; j < P; ++j) {
+  for (int j = 0; j < P && bounded; ++j) {
     const ParameterSpec& s = specs[static_cast<std::size_t>(j)];
     double* u = out.u.data();
     if (s.transform == Transform::kIdentity && s.period == 0) {
@@ -339,7 +330,9 @@ Solved solve_from(const Model& model, const FitData& d, const std::vector<Sample
     }
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  const bool cholesky = o.linear_solver == FitLinearSolver::kDenseNormalCholesky ||
+                        (o.linear_solver == FitLinearSolver::kAuto && all_of_subsampled);
+  so.linear_solver_type = cholesky ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
   so.max_num_iterations = o.max_iterations;
   so.function_tolerance = o.function_tolerance;
   so.gradient_tolerance = o.gradient_tolerance;
@@ -361,18 +354,24 @@ std::string fmt_params(const Model& model, const std::vector<double>& p) {
 
 std::string_view to_string(FitLoss loss) {
   switch (loss) {
-    case FitLoss::kLog: return "log";
-    case FitLoss::kRelative: return "relative";
-    case FitLoss::kCosineL2: return "cosine";
+    case FitLoss::kLog:
+      return "log";
+    case FitLoss::kRelative:
+      return "relative";
+    case FitLoss::kCosineL2:
+      return "cosine";
   }
   return "?";
 }
 
 std::string_view to_string(RobustLoss loss) {
   switch (loss) {
-    case RobustLoss::kNone: return "none";
-    case RobustLoss::kHuber: return "huber";
-    case RobustLoss::kCauchy: return "cauchy";
+    case RobustLoss::kNone:
+      return "none";
+    case RobustLoss::kHuber:
+      return "huber";
+    case RobustLoss::kCauchy:
+      return "cauchy";
   }
   return "?";
 }
@@ -424,11 +423,12 @@ Result<void> FitOptions::validate() const {
   if (max_iterations < 1) return bad("max_iterations", max_iterations, ">= 1");
   if (threads < 0) return bad("threads", threads, ">= 0");
   if (block_size < 1 || block_size > 1 << 20) return bad("block_size", block_size, "in [1, 2^20]");
+  if (start_subsample < 0) return bad("start_subsample", start_subsample, ">= 0 (0: off)");
   return {};
 }
 
-FitMetrics evaluate_metrics(const Model& model, const std::vector<double>& params,
-                            const FitData& d, const FitOptions& o) {
+FitMetrics evaluate_metrics(const Model& model, const std::vector<double>& params, const FitData& d,
+                            const FitOptions& o) {
   FitMetrics m;
   m.n = d.size();
   const auto terms = sample_terms(d, o);
@@ -483,27 +483,39 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
   }
   if (!o.initial.empty()) GONIO_TRY(model.check_parameters(o.initial));
 
-  const int threads = o.threads > 0 ? o.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const auto terms = sample_terms(d, o);
   const std::vector<int> scales = linear_scales(model);
+  // The multi-start search runs on `ds`: all the data, or a subset of a large set.
+  const bool subsampled =
+      o.start_subsample > 0 && d.size() > static_cast<std::size_t>(o.start_subsample);
+  const FitData sub =
+      subsampled ? subsample(d, static_cast<std::size_t>(o.start_subsample)) : FitData{};
+  const FitData& ds = subsampled ? sub : d;
+  const auto sub_terms = subsampled ? sample_terms(ds, o) : std::vector<SampleTerms>{};
+  const std::vector<SampleTerms>& ts = subsampled ? sub_terms : terms;
 
   // Starts, each with its scales solved from the data; the best are refined.
   FitSummary out;
   out.model = model.name();
   out.options = o;
-  for (const auto& s : model.parameters()) out.names.push_back(s.name);
+  out.subsampled = subsampled;
+  for (const auto& s : model.parameters())
+    out.names.push_back(s.name);
   std::vector<std::vector<double>> starts;
   if (!o.initial.empty()) {
     starts.push_back(o.initial);
   } else {
     starts = generate_starts(model, scales, o.starts);
-    for (auto& p : starts) solve_scales(model, scales, &p, d, o);
+    for (auto& p : starts)
+      solve_scales(model, scales, &p, ds, o);
   }
   for (const auto& p : starts) {
     FitStart s;
     s.initial = p;
-    s.initial_cost = cost_at(model, p, d, terms, o);
+    s.initial_cost = cost_at(model, p, ds, ts, o);
     out.starts.push_back(std::move(s));
   }
   std::vector<std::size_t> order(out.starts.size());
@@ -511,13 +523,14 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return out.starts[a].initial_cost < out.starts[b].initial_cost;
   });
-  const std::size_t refine = std::min<std::size_t>(order.size(), static_cast<std::size_t>(o.refine));
+  const std::size_t refine =
+      std::min<std::size_t>(order.size(), static_cast<std::size_t>(o.refine));
   std::size_t best = order[0];
   ceres::Solver::Summary best_summary;
   double best_cost = HUGE_VAL;
   for (std::size_t k = 0; k < refine; ++k) {
     FitStart& s = out.starts[order[k]];
-    Solved solved = solve_from(model, d, terms, o, s.initial, threads);
+    Solved solved = solve_from(model, ds, ts, o, s.initial, threads);
     s.final = from_u(model, solved.u);
     s.final_cost = solved.summary.final_cost;
     s.refined = true;
@@ -534,13 +547,39 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
                       out.starts[order[0]].refined ? "every refined start failed" : "");
   const FitStart& win = out.starts[best];
   out.params = win.final;
+  out.iterations = static_cast<int>(best_summary.iterations.size());
+  out.initial_cost = win.initial_cost;
+  out.final_cost = win.final_cost;
+  if (subsampled) {
+    // The winner again on all the data, from where the subset left it. Without the bounds
+    // when it is clear of them: Ceres 2.1 evaluates the Jacobian twice an iteration in a
+    // bounded problem, and near the optimum the bounds do nothing. When the result leaves
+    // the domain after all, the bounded solve is done instead.
+    bool clear = true;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(P); ++j)
+      clear = clear && !near_bound(model.parameters()[j], win.final[j]);
+    Solved solved;
+    if (clear) {
+      solved = solve_from(model, d, terms, o, win.final, threads, true, false);
+      if (!in_domain(model, solved)) solved = Solved{};
+    }
+    if (solved.u.empty()) solved = solve_from(model, d, terms, o, win.final, threads, true);
+    const bool usable = solved.summary.termination_type == ceres::CONVERGENCE ||
+                        solved.summary.termination_type == ceres::NO_CONVERGENCE;
+    if (!usable || !std::isfinite(solved.summary.final_cost))
+      return make_error(ErrorCode::kInternal,
+                        "fit of {}: the refinement on all {} samples failed: {}", model.name(),
+                        d.size(), solved.summary.message);
+    best_summary = solved.summary;
+    out.params = from_u(model, solved.u);
+    out.iterations += static_cast<int>(best_summary.iterations.size());
+    out.initial_cost = cost_at(model, win.initial, d, terms, o);
+    out.final_cost = best_summary.final_cost;
+  }
   model.canonicalize(out.params.data());
   out.termination = ceres::TerminationTypeToString(best_summary.termination_type);
   out.usable = true;
   out.message = best_summary.message;
-  out.iterations = static_cast<int>(best_summary.iterations.size());
-  out.initial_cost = win.initial_cost;
-  out.final_cost = win.final_cost;
 
   // Multimodality: a refined start at a different BRDF within 10 % of the best cost.
   for (const FitStart& s : out.starts) {
@@ -571,22 +610,8 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
   if (o.compute_covariance) {
     // The covariance in u, then to model parameters through the transforms' derivatives.
     std::vector<double> u = to_u(model, out.params);
-    ceres::Problem problem;
-    for (std::size_t begin = 0; begin < d.size(); begin += static_cast<std::size_t>(o.block_size)) {
-      const std::size_t end = std::min(d.size(), begin + static_cast<std::size_t>(o.block_size));
-      auto* cost = new ceres::DynamicAutoDiffCostFunction<BlockResidual, kJetStride>(
-          new BlockResidual(model, d, terms, o, begin, end));
-      cost->AddParameterBlock(P);
-      cost->SetNumResiduals(static_cast<int>(end - begin));
-      problem.AddResidualBlock(cost, nullptr, u.data());
-    }
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.num_threads = threads;
-    ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> blocks = {{u.data(), u.data()}};
-    std::vector<double> cu(static_cast<std::size_t>(P * P));
-    if (cov.Compute(blocks, &problem) && cov.GetCovarianceBlock(u.data(), u.data(), cu.data())) {
+    const std::vector<double> cu = covariance_in_u(model, d, terms, o, u, threads);
+    if (!cu.empty()) {
       const bool with_sigma = o.use_sigma && !d.sigma.empty();
       const double dof = static_cast<double>(d.size()) - P;
       const double s2 = with_sigma ? 1.0 : 2 * out.final_cost / std::max(dof, 1.0);
@@ -600,16 +625,16 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
         const double var = cu[static_cast<std::size_t>(j * P + j)] * s2;
         out.stderrs[static_cast<std::size_t>(j)] = std::abs(dp) * std::sqrt(std::max(var, 0.0));
       }
-      out.covariance_message = with_sigma ? "from the samples' σ"
-                                          : "scaled by the residual variance (no σ given)";
+      out.covariance_message =
+          with_sigma ? "from the samples' σ" : "scaled by the residual variance (no σ given)";
     } else {
       out.covariance_ok = false;
       std::string why;
-      for (const Degeneracy& g : out.degeneracies) why += (why.empty() ? "" : "; ") + g.message;
+      for (const Degeneracy& g : out.degeneracies)
+        why += (why.empty() ? "" : "; ") + g.message;
       out.covariance_message =
           "the problem is rank-deficient at the solution: standard errors are not defined" +
-          (why.empty() ? std::string(" (the data do not constrain every parameter)")
-                       : ": " + why);
+          (why.empty() ? std::string(" (the data do not constrain every parameter)") : ": " + why);
     }
   } else {
     out.covariance_message = "not computed";
@@ -619,8 +644,8 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
 }
 
 std::string FitSummary::brief_report() const {
-  std::string s = fmt::format("{}: {} after {} iterations, cost {:.6g} → {:.6g}, {:.3f} s\n",
-                              model, termination, iterations, initial_cost, final_cost, time_s);
+  std::string s = fmt::format("{}: {} after {} iterations, cost {:.6g} → {:.6g}, {:.3f} s\n", model,
+                              termination, iterations, initial_cost, final_cost, time_s);
   for (std::size_t j = 0; j < params.size(); ++j) {
     if (covariance_ok)
       s += fmt::format("  {:<20} {:>14.8g} ± {:.3g}\n", names[j], params[j], stderrs[j]);
@@ -628,8 +653,8 @@ std::string FitSummary::brief_report() const {
       s += fmt::format("  {:<20} {:>14.8g}\n", names[j], params[j]);
   }
   if (!covariance_ok) s += "  (" + covariance_message + ")\n";
-  s += fmt::format("  n={} rmse={:.4g} log_rmse={:.4g} max_rel_err={:.4g} bic={:.6g}\n",
-                   metrics.n, metrics.rmse, metrics.log_rmse, metrics.max_rel_err, metrics.bic);
+  s += fmt::format("  n={} rmse={:.4g} log_rmse={:.4g} max_rel_err={:.4g} bic={:.6g}\n", metrics.n,
+                   metrics.rmse, metrics.log_rmse, metrics.max_rel_err, metrics.bic);
   if (multimodal) s += "  warning: " + multimodality + "\n";
   return s;
 }
@@ -647,7 +672,8 @@ std::string FitSummary::full_report() const {
     if (st.refined) s += fmt::format(", refined to {:.6g}", st.final_cost);
     s += "\n";
   }
-  for (const Degeneracy& d : degeneracies) s += "note: " + d.message + "\n";
+  for (const Degeneracy& d : degeneracies)
+    s += "note: " + d.message + "\n";
   return s;
 }
 

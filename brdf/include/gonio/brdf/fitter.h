@@ -6,8 +6,9 @@
 //
 // Residuals, one per sample, evaluated over blocks of FitOptions::block_size samples (one
 // Ceres residual block each, so Ceres's per-block overhead is paid once per block), with
-// automatic derivatives (ceres::DynamicAutoDiffCostFunction over the models' Jet
-// evaluation) and Ceres's threads over the blocks:
+// automatic derivatives (one pass of the models' Jet evaluation per block for models of
+// up to kJetStride parameters, ceres::DynamicAutoDiffCostFunction beyond) and Ceres's
+// threads over the blocks:
 //   kLog       r = w (log(ε + m) − log(ε + f))          Löw et al. 2012; ALTA's log option
 //   kRelative  r = w (m − f) / (ε + f)
 //   kCosineL2  r = w (m − f) cos θ_i                     Ngan, Durand, Matusik 2005
@@ -22,9 +23,14 @@
 // (log-spaced widths, spread bounded parameters) with the linear scales of every start
 // solved from the data by non-negative least squares; the best `refine` of `starts` are
 // refined with Ceres, and a report says when refined starts end at different BRDFs of
-// similar cost (multimodality). Standard errors come from ceres::Covariance (dense SVD);
-// when the Jacobian is rank-deficient the summary says so, with the model's own account of
-// what is not identifiable, instead of giving numbers.
+// similar cost (multimodality). On large data (more than start_subsample samples) the
+// starts are scored and refined on a fixed random subset and only the winner is refined on
+// all the samples: the multi-start search costs what it costs on the subset, and the result
+// is the optimum on all the data. Standard errors: the covariance (JᵀJ)⁻¹ in the form
+// ceres::Covariance's DENSE_SVD gives it, from the SVD of the P × P factor R of J = QR,
+// accumulated block by block (J itself is never held); when the Jacobian is rank-deficient
+// (a singular value below 1e-7 of the largest, Ceres's rule) the summary says so, with the
+// model's own account of what is not identifiable, instead of giving numbers.
 #pragma once
 
 #include <cstdint>
@@ -41,9 +47,15 @@ namespace gonio::brdf {
 
 enum class FitLoss { kLog, kRelative, kCosineL2 };
 enum class RobustLoss { kNone, kHuber, kCauchy };
+// Ceres's linear solver for the Gauss-Newton steps: QR of the Jacobian, or Cholesky of
+// JᵀJ (no copy of the n × P Jacobian, squares its condition number). kAuto: QR for the
+// multi-start search, Cholesky for the refinement of the winner on all the samples of a
+// subsampled fit, which starts next to the optimum, where the condition number only changes
+// the steps, not the point they converge to.
+enum class FitLinearSolver { kAuto, kDenseQr, kDenseNormalCholesky };
 std::string_view to_string(FitLoss loss);
 std::string_view to_string(RobustLoss loss);
-Result<FitLoss> parse_fit_loss(std::string_view name);      // "log", "relative", "cosine"
+Result<FitLoss> parse_fit_loss(std::string_view name);        // "log", "relative", "cosine"
 Result<RobustLoss> parse_robust_loss(std::string_view name);  // "none", "huber", "cauchy"
 
 // The samples as the fitter uses them: unit directions in the sample frame.
@@ -66,6 +78,10 @@ struct FitOptions {
   bool use_sigma = true;
   int starts = 12;  // starting points generated
   int refine = 3;   // of which the best are refined
+  // With more samples than this, the starts are scored and refined on a fixed pseudo-random
+  // subset of this many samples, and only the winner is refined again on all of them (the
+  // multi-start search needs the shape of the data, not all of it); 0: always all samples.
+  int start_subsample = 5000;
   int max_iterations = 200;
   int threads = 0;  // 0: every core
   int block_size = 1024;
@@ -73,6 +89,7 @@ struct FitOptions {
   double gradient_tolerance = 1e-14;
   double parameter_tolerance = 1e-12;
   bool compute_covariance = true;
+  FitLinearSolver linear_solver = FitLinearSolver::kAuto;
   // Optional starting point in model parameters (all of them); replaces the generated
   // starts when not empty.
   std::vector<double> initial;
@@ -86,9 +103,11 @@ struct FitMetrics {
   double rmse = 0;         // sr⁻¹
   double log_rmse = 0;     // of log(ε + f)
   double max_rel_err = 0;  // max |m − f| / (ε + f)
-  double bic = 0;  // n ln(max(2 cost / n, 1e-12)) + k ln n, in the fit's residual space
+  double bic = 0;          // n ln(max(2 cost / n, 1e-12)) + k ln n, in the fit's residual space
 };
 
+// One start. With FitOptions::start_subsample in effect, its costs and final parameters
+// are those on the subset; the summary's are on all the data.
 struct FitStart {
   std::vector<double> initial;  // model parameters
   std::vector<double> final;
@@ -110,8 +129,9 @@ struct FitSummary {
   std::string termination;  // Ceres's, e.g. "CONVERGENCE"
   bool usable = false;      // Ceres ended in CONVERGENCE or NO_CONVERGENCE with a finite cost
   std::string message;
-  int iterations = 0;  // of the winning start
-  double time_s = 0;   // the whole fit, all starts
+  int iterations = 0;       // of the winning start (on the subset, then on all the data)
+  bool subsampled = false;  // the starts ran on a subset (FitOptions::start_subsample)
+  double time_s = 0;        // the whole fit, all starts
   double initial_cost = 0;
   double final_cost = 0;
   std::vector<FitStart> starts;

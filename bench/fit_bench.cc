@@ -1,0 +1,527 @@
+#include "fit_bench.h"
+
+#include <fmt/format.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "fit_bench_data.h"
+#include "gonio/brdf/factory.h"
+
+extern char** environ;
+
+namespace gonio::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using KeyValues = std::map<std::string, std::vector<std::string>>;
+
+// The held-out log-RMSE below which a hard material counts as fitted: the noise of one
+// measurement (1 %). A fit that found the right lobe is far below it (its error is the
+// noise averaged over thousands of samples); one that missed the peak is far above.
+constexpr double kSuccessLogRmse = 0.01;
+
+// One way of running gonio's fitter.
+struct Setting {
+  std::string label;
+  std::vector<std::string> args;  // for the --fit-one child
+};
+
+std::vector<Setting> gonio_settings(bool all) {
+  std::vector<Setting> s = {{"gonio", {}}};
+  if (!all) return s;
+  s.push_back({"gonio, DENSE_QR throughout", {"--solver", "qr"}});
+  s.push_back({"gonio, DENSE_NORMAL_CHOLESKY throughout", {"--solver", "cholesky"}});
+  s.push_back({"gonio, no subsample for the starts", {"--start-subsample", "0"}});
+  s.push_back({"gonio, 1 thread", {"--threads", "1"}});
+  s.push_back({"gonio, relative loss", {"--loss", "relative"}});
+  return s;
+}
+
+std::vector<Material> main_materials(bool quick) {
+  std::vector<Material> m = {
+      {"plastic-ggx", "lambert+ggx", {0.3, 0.6, 0.12}, 85.0, 0.01, 11},
+      {"plastic-beckmann", "lambert+beckmann", {0.2, 0.5, 0.08}, 85.0, 0.01, 12},
+      {"glossy-blinn-phong", "lambert+blinn_phong", {0.25, 0.4, 200.0}, 85.0, 0.01, 13},
+  };
+  if (quick) m.resize(1);
+  return m;
+}
+
+// Near-mirror metals (GGX α 0.005 to 0.02, Beckmann 0.01), exponents of 10⁴, and data up to
+// θ = 89.5°.
+std::vector<Material> hard_materials(bool quick) {
+  std::vector<Material> m = {
+      {"metal ggx a=0.005", "lambert+ggx", {0.01, 0.9, 0.005}, 85.0, 0.01, 21},
+      {"metal ggx a=0.01", "lambert+ggx", {0.02, 0.8, 0.01}, 85.0, 0.01, 22},
+      {"metal ggx a=0.02", "lambert+ggx", {0.01, 1.0, 0.02}, 85.0, 0.01, 23},
+      {"metal ggx a=0.005, to 89.5 deg", "lambert+ggx", {0.01, 0.9, 0.005}, 89.5, 0.01, 24},
+      {"metal ggx a=0.01, to 89.5 deg", "lambert+ggx", {0.005, 0.95, 0.01}, 89.5, 0.01, 25},
+      {"metal beckmann a=0.01", "lambert+beckmann", {0.01, 0.9, 0.01}, 85.0, 0.01, 26},
+      {"blinn-phong n=1e4", "lambert+blinn_phong", {0.02, 0.8, 1e4}, 85.0, 0.01, 27},
+      {"blinn-phong n=1e4, to 89.5 deg", "lambert+blinn_phong", {0.05, 0.6, 1e4}, 89.5, 0.01, 28},
+      {"rough ggx a=0.5, to 89.5 deg", "lambert+ggx", {0.1, 0.8, 0.5}, 89.5, 0.01, 29},
+      {"beckmann a=0.3, to 89.5 deg", "lambert+beckmann", {0.3, 0.3, 0.3}, 89.5, 0.01, 30},
+  };
+  if (quick) m.resize(2);
+  return m;
+}
+
+struct ProcessTimes {
+  double wall_s = 0;
+  double cpu_s = 0;  // user + system, all threads
+};
+
+// Runs argv as a child process and waits; the wall time from spawn to exit and the CPU
+// time the child used (the machine is shared, so CPU time is the steadier figure).
+Result<ProcessTimes> run_process(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const std::string& a : argv)
+    args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  const auto t0 = Clock::now();
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, args[0], nullptr, nullptr, args.data(), environ);
+  if (rc != 0) return make_error(ErrorCode::kIo, "cannot start {}: {}", argv[0], std::strerror(rc));
+  int status = 0;
+  struct rusage ru {};
+  if (wait4(pid, &status, 0, &ru) != pid)
+    return make_error(ErrorCode::kIo, "{}: wait4 failed", argv[0]);
+  ProcessTimes wall;
+  wall.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  wall.cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+               1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return make_error(ErrorCode::kInternal, "{} {}: exited with status {}", argv[0],
+                      argv.size() > 1 ? argv[1] : "", status);
+  return wall;
+}
+
+Result<KeyValues> read_key_values(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return make_error(ErrorCode::kIo, "{}: cannot open the child's result", path);
+  KeyValues kv;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string key, v;
+    words >> key;
+    while (words >> v)
+      kv[key].push_back(v);
+  }
+  return kv;
+}
+
+double number(const KeyValues& kv, const std::string& key, std::size_t i = 0) {
+  const auto it = kv.find(key);
+  if (it == kv.end() || it->second.size() <= i) return std::nan("");
+  return std::strtod(it->second[i].c_str(), nullptr);
+}
+
+struct Outcome {
+  std::string setting;
+  bool ran = false;
+  std::string error;
+  double wall_s = 0;      // the whole process
+  double cpu_s = 0;       // its CPU time, user + system
+  double fit_s = 0;       // the fit alone (gonio: fit(); scipy: start + least_squares)
+  double import_s = 0;    // scipy: importing numpy and scipy
+  double startup_s = 0;   // scipy: the interpreter before the script's first line
+  double iterations = 0;  // gonio: Ceres iterations of the winner; scipy: nfev
+  std::string termination;
+  std::vector<double> params;
+  HeldOutError err;
+};
+
+struct Row {
+  Material material;
+  std::size_t n = 0;
+  std::vector<Outcome> gonio;
+  Outcome scipy;
+};
+
+Outcome run_gonio(const FitBenchConfig& c, const Setting& s, const std::string& data,
+                  const brdf::Model& model, const SampleSetPair& samples) {
+  Outcome o;
+  o.setting = s.label;
+  const std::string result = data + ".gonio.txt";
+  std::vector<std::string> argv = {c.self,       "--fit-one", data,  "--model",
+                                   model.name(), "--result",  result};
+  argv.insert(argv.end(), s.args.begin(), s.args.end());
+  auto wall = run_process(argv);
+  if (!wall) {
+    o.error = wall.error().message;
+    return o;
+  }
+  auto kv = read_key_values(result);
+  std::filesystem::remove(result);
+  if (!kv) {
+    o.error = kv.error().message;
+    return o;
+  }
+  o.ran = true;
+  o.wall_s = wall->wall_s;
+  o.cpu_s = wall->cpu_s;
+  o.fit_s = number(*kv, "t_fit");
+  o.iterations = number(*kv, "iterations");
+  o.termination = kv->count("termination") ? kv->at("termination").at(0) : "?";
+  for (std::size_t j = 0; j < static_cast<std::size_t>(model.num_parameters()); ++j)
+    o.params.push_back(number(*kv, "params", j));
+  o.err = held_out_error(model, o.params, samples.held_out);
+  return o;
+}
+
+Outcome run_scipy(const FitBenchConfig& c, const std::string& data, const brdf::Model& model,
+                  const SampleSetPair& samples) {
+  Outcome o;
+  o.setting = "scipy least_squares";
+  const std::string result = data + ".scipy.txt";
+  auto wall = run_process({c.python, c.scipy_script, data, model.name(), result});
+  if (!wall) {
+    o.error = wall.error().message;
+    return o;
+  }
+  auto kv = read_key_values(result);
+  std::filesystem::remove(result);
+  if (!kv) {
+    o.error = kv.error().message;
+    return o;
+  }
+  o.ran = true;
+  o.wall_s = wall->wall_s;
+  o.cpu_s = wall->cpu_s;
+  o.fit_s = number(*kv, "t_start") + number(*kv, "t_fit");
+  o.import_s = number(*kv, "t_import");
+  o.startup_s = wall->wall_s - number(*kv, "t_script");
+  o.iterations = number(*kv, "nfev");
+  o.termination = fmt::format("status {}", kv->count("status") ? kv->at("status").at(0) : "?");
+  for (std::size_t j = 0; j < 3; ++j)
+    o.params.push_back(number(*kv, "params", j));
+  o.err = held_out_error(model, o.params, samples.held_out);
+  return o;
+}
+
+// The largest relative difference between gonio's model and the scipy script's on the
+// held-out directions, at the true parameters: both must compute the same formula.
+Result<double> formula_check(const FitBenchConfig& c, const std::string& data,
+                             const brdf::Model& model, const Material& m,
+                             const SampleSetPair& samples) {
+  const std::string values = data + ".values";
+  std::string p;
+  for (double v : m.truth)
+    p += fmt::format("{}{:.17g}", p.empty() ? "" : ",", v);
+  GONIO_TRY(run_process({c.python, c.scipy_script, "--eval", data, model.name(), p, values}));
+  std::ifstream in(values, std::ios::binary);
+  std::vector<double> py(samples.held_out.size());
+  in.read(reinterpret_cast<char*>(py.data()), static_cast<std::streamsize>(py.size() * 8));
+  if (!in) return make_error(ErrorCode::kIo, "{}: short", values);
+  std::filesystem::remove(values);
+  double worst = 0;
+  for (std::size_t i = 0; i < py.size(); ++i) {
+    const double g = model.eval(m.truth.data(), samples.held_out.wi[i], samples.held_out.wo[i]);
+    worst = std::max(worst, std::abs(py[i] - g) / std::max(std::abs(g), 1e-300));
+  }
+  return worst;
+}
+
+std::string fmt_n(std::size_t n) {
+  if (n >= 1000000) return fmt::format("{:.3g}e6", static_cast<double>(n) / 1e6);
+  return fmt::format("{}", n);
+}
+
+std::string fmt_params(const std::vector<double>& p) {
+  std::string s;
+  for (double v : p)
+    s += fmt::format("{}{:.4g}", s.empty() ? "" : ", ", v);
+  return s;
+}
+
+std::string machine() {
+  std::string cpu = "unknown CPU";
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  return fmt::format("{}, {} hardware threads", cpu, std::thread::hardware_concurrency());
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  in >> one >> five >> fifteen;
+  return fmt::format("{} {} {}", one, five, fifteen);
+}
+
+std::string today() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d", std::localtime(&t));
+  return buf;
+}
+
+class Report {
+ public:
+  void line(const std::string& s) {
+    std::fputs((s + "\n").c_str(), stdout);
+    std::fflush(stdout);
+    text_ += s + "\n";
+  }
+  const std::string& text() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+void main_table_header(Report& r) {
+  r.line(
+      "| material | n | fitter | wall s | CPU s | fit s | held-out log-RMSE | held-out rel RMS | "
+      "iter / nfev | scipy wall / this wall | scipy CPU / this CPU | this error / scipy error |");
+  r.line("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+}
+
+void main_table_rows(Report& r, const Row& row) {
+  auto cells = [&](const Outcome& o, bool is_scipy) {
+    if (!o.ran)
+      return fmt::format("| {} | {} | {} | failed: {} |||||||||", row.material.label, fmt_n(row.n),
+                         o.setting, o.error);
+    std::string speed = "", cpu = "", ratio = "";
+    if (!is_scipy && row.scipy.ran) {
+      speed = fmt::format("{:.1f}", row.scipy.wall_s / o.wall_s);
+      cpu = fmt::format("{:.1f}", row.scipy.cpu_s / o.cpu_s);
+      ratio = fmt::format("{:.4f}", o.err.log_rmse / row.scipy.err.log_rmse);
+    }
+    std::string setting = o.setting;
+    if (is_scipy)
+      setting += fmt::format(" (start-up {:.2f} s, imports {:.2f} s)", o.startup_s, o.import_s);
+    return fmt::format(
+        "| {} | {} | {} | {:.3f} | {:.3f} | {:.3f} | {:.3g} | {:.3g} | {:.0f} | {} | {} | {} |",
+        row.material.label, fmt_n(row.n), setting, o.wall_s, o.cpu_s, o.fit_s, o.err.log_rmse,
+        o.err.rel_rms, o.iterations, speed, cpu, ratio);
+  };
+  for (const Outcome& o : row.gonio)
+    r.line(cells(o, false));
+  if (row.scipy.ran || !row.scipy.error.empty()) r.line(cells(row.scipy, true));
+}
+
+bool fitted(const Outcome& o) {
+  return o.ran && o.err.log_rmse < kSuccessLogRmse;
+}
+
+}  // namespace
+
+int run(const FitBenchConfig& c) {
+  const auto t_start = Clock::now();
+  std::error_code ec;
+  std::filesystem::create_directories(c.out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "%s: cannot create: %s\n", c.out_dir.c_str(), ec.message().c_str());
+    return 1;
+  }
+  Report r;
+  r.line(fmt::format("# gonio-bench-fit, {}", today()));
+  r.line("");
+  r.line(fmt::format("Machine: {}; load average at the start {} (1, 5, 15 min).", machine(),
+                     load_average()));
+  r.line(fmt::format(
+      "Sizes: {}; {} held-out directions per material; noise 1 % log-normal.",
+      [&] {
+        std::string s;
+        for (std::size_t n : c.sizes)
+          s += (s.empty() ? "" : ", ") + fmt_n(n);
+        return s;
+      }(),
+      c.held_out));
+  r.line("");
+
+  const std::string data_path = (std::filesystem::path(c.out_dir) / "data.bin").string();
+  std::vector<Row> rows;
+  int failures = 0;
+
+  // 1. Speed against error on the main materials.
+  r.line("## Fit time against held-out error");
+  r.line("");
+  main_table_header(r);
+  std::vector<std::string> checks, floors;
+  for (const Material& m : main_materials(c.quick)) {
+    auto model = brdf::make_model(m.model);
+    if (!model) {
+      std::fprintf(stderr, "%s\n", model.error().message.c_str());
+      return 1;
+    }
+    for (std::size_t n : c.sizes) {
+      std::fprintf(stderr, "%s, n = %zu ...\n", m.label.c_str(), n);
+      const SampleSetPair samples = make_samples(*model, m, n, c.held_out);
+      if (auto w = write_data_file(data_path, samples); !w) {
+        std::fprintf(stderr, "%s\n", w.error().message.c_str());
+        return 1;
+      }
+      Row row{m, n, {}, {}};
+      const bool largest = n == *std::max_element(c.sizes.begin(), c.sizes.end());
+      for (const Setting& s : gonio_settings(!c.quick && (largest || n >= 100000)))
+        row.gonio.push_back(run_gonio(c, s, data_path, *model, samples));
+      if (c.scipy) row.scipy = run_scipy(c, data_path, *model, samples);
+      if (c.scipy && n == c.sizes.front()) {
+        auto worst = formula_check(c, data_path, *model, m, samples);
+        checks.push_back(worst ? fmt::format("{}: {:.2g}", m.model, *worst)
+                               : fmt::format("{}: failed: {}", m.model, worst.error().message));
+      }
+      if (largest)
+        floors.push_back(fmt::format(
+            "{} at n = {}: {:.1f} ms ({:.1f} ns a sample)", m.model, fmt_n(n),
+            1e3 * one_pass_seconds(*model, m.truth, samples.fit, 5),
+            1e9 * one_pass_seconds(*model, m.truth, samples.fit, 3) / static_cast<double>(n)));
+      for (const Outcome& o : row.gonio)
+        failures += o.ran ? 0 : 1;
+      if (c.scipy) failures += row.scipy.ran ? 0 : 1;
+      main_table_rows(r, row);
+      rows.push_back(std::move(row));
+    }
+  }
+  r.line("");
+  r.line(
+      "Floor of the machine, one pass of the model in double over all samples, one thread "
+      "(best of 5):");
+  for (const std::string& f : floors)
+    r.line("- " + f);
+  if (c.scipy) {
+    r.line("");
+    r.line(
+        "Formula check, the largest relative difference between gonio's model and the scipy "
+        "script's on the held-out directions at the true parameters:");
+    for (const std::string& s : checks)
+      r.line("- " + s);
+  }
+
+  // 2. Hard materials from an automatic start.
+  int hard_gonio = 0, hard_scipy = 0, hard_count = 0;
+  std::vector<std::string> scipy_only;
+  if (c.hard) {
+    r.line("");
+    const std::size_t hard_n = c.quick ? std::min<std::size_t>(c.hard_size, 2000) : c.hard_size;
+    r.line(
+        fmt::format("## Hard materials, automatic start, n = {} (fitted: held-out log-RMSE < {})",
+                    fmt_n(hard_n), kSuccessLogRmse));
+    r.line("");
+    r.line(
+        "| material | model | truth | gonio wall s | gonio log-RMSE | gonio fit | scipy wall s "
+        "| scipy log-RMSE | scipy fit |");
+    r.line("|---|---|---|---:|---:|---|---:|---:|---|");
+    for (const Material& m : hard_materials(c.quick)) {
+      auto model = brdf::make_model(m.model);
+      if (!model) return 1;
+      std::fprintf(stderr, "hard: %s ...\n", m.label.c_str());
+      const SampleSetPair samples = make_samples(*model, m, hard_n, c.held_out);
+      if (auto w = write_data_file(data_path, samples); !w) return 1;
+      const Outcome g = run_gonio(c, {"gonio", {}}, data_path, *model, samples);
+      Outcome s;
+      if (c.scipy) s = run_scipy(c, data_path, *model, samples);
+      ++hard_count;
+      hard_gonio += fitted(g) ? 1 : 0;
+      hard_scipy += fitted(s) ? 1 : 0;
+      if (fitted(s) && !fitted(g)) scipy_only.push_back(m.label);
+      auto cell = [](const Outcome& o) {
+        if (!o.ran) return fmt::format("– | – | {}", o.error.empty() ? "not run" : o.error);
+        return fmt::format("{:.3f} | {:.3g} | {} ({})", o.wall_s, o.err.log_rmse,
+                           fitted(o) ? "yes" : "**no**", fmt_params(o.params));
+      };
+      r.line(fmt::format("| {} | {} | {} | {} | {} |", m.label, m.model, fmt_params(m.truth),
+                         cell(g), cell(s)));
+    }
+    r.line("");
+    r.line(
+        fmt::format("Fitted: gonio {} of {}, scipy {} of {}; fitted by scipy but not by gonio: {}.",
+                    hard_gonio, hard_count, hard_scipy, hard_count,
+                    scipy_only.empty() ? "none" : fmt::format("{}", fmt::join(scipy_only, ", "))));
+  }
+
+  // 3. The goals.
+  if (c.scipy) {
+    r.line("");
+    r.line("## Goals");
+    r.line("");
+    double worst_speed = HUGE_VAL, worst_cpu = HUGE_VAL, worst_err = 0;
+    for (const Row& row : rows)
+      if (!row.gonio.empty() && row.gonio[0].ran && row.scipy.ran) {
+        worst_speed = std::min(worst_speed, row.scipy.wall_s / row.gonio[0].wall_s);
+        worst_cpu = std::min(worst_cpu, row.scipy.cpu_s / row.gonio[0].cpu_s);
+        worst_err = std::max(worst_err, row.gonio[0].err.log_rmse / row.scipy.err.log_rmse);
+      }
+    r.line(fmt::format(
+        "- Speed-up over scipy, whole process, default gonio settings, smallest over every "
+        "material and size: {:.1f}x in wall time, {:.1f}x in CPU time (goal: 5x); largest "
+        "ratio of held-out log-RMSE gonio / scipy: {:.4f} (goal: <= 1).",
+        worst_speed, worst_cpu, worst_err));
+    for (const Row& row : rows)
+      if (row.material.model == "lambert+ggx" && row.n >= 1000000 && !row.gonio.empty() &&
+          row.gonio[0].ran)
+        r.line(fmt::format(
+            "- Lambert + GGX at n = {}: {:.2f} s whole process, {:.2f} s in the fit (goal: "
+            "< 5 s).",
+            fmt_n(row.n), row.gonio[0].wall_s, row.gonio[0].fit_s));
+    if (c.hard)
+      r.line(fmt::format(
+          "- Hard materials fitted by scipy and not by gonio: {}.",
+          scipy_only.empty() ? "none" : fmt::format("{}", fmt::join(scipy_only, ", "))));
+  }
+  r.line("");
+  r.line(fmt::format("Benchmark wall time: {:.0f} s; load average at the end {}.",
+                     std::chrono::duration<double>(Clock::now() - t_start).count(),
+                     load_average()));
+  if (!c.keep_data) std::filesystem::remove(data_path, ec);
+  std::ofstream((std::filesystem::path(c.out_dir) / "fit-bench.md").string()) << r.text();
+  return failures == 0 ? 0 : 1;
+}
+
+int fit_one(const FitOneConfig& c) {
+  const auto t0 = Clock::now();
+  auto data = read_data_file(c.data, false);
+  if (!data) {
+    std::fprintf(stderr, "gonio-bench-fit: %s\n", data.error().message.c_str());
+    return 1;
+  }
+  const auto t1 = Clock::now();
+  auto model = brdf::make_model(c.model);
+  if (!model) {
+    std::fprintf(stderr, "gonio-bench-fit: %s\n", model.error().message.c_str());
+    return 1;
+  }
+  auto s = brdf::fit(*model, data->fit, c.options);
+  if (!s) {
+    std::fprintf(stderr, "gonio-bench-fit: %s: %s\n", c.data.c_str(), s.error().message.c_str());
+    return 1;
+  }
+  const auto t2 = Clock::now();
+  std::ofstream out(c.result);
+  out << "params";
+  for (double v : s->params)
+    out << fmt::format(" {:.17g}", v);
+  out << "\n";
+  out << "termination " << s->termination << "\n";
+  out << "iterations " << s->iterations << "\n";
+  out << fmt::format("final_cost {:.17g}\n", s->final_cost);
+  out << fmt::format("t_read {:.6f}\n", std::chrono::duration<double>(t1 - t0).count());
+  out << fmt::format("t_fit {:.6f}\n", std::chrono::duration<double>(t2 - t1).count());
+  out.close();
+  if (!out) {
+    std::fprintf(stderr, "gonio-bench-fit: %s: cannot write\n", c.result.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace gonio::bench
