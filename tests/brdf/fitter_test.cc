@@ -101,6 +101,32 @@ TEST(Fitter, NearMirrorGgxWithSamplesAtThePeak) {
   expect_params_near(*s, truth, 1e-6);
 }
 
+// Above start_subsample samples the starts run on a subset and only the winner on all the
+// data: the answer must still be the full data's, to the same 1e-6, and the summary must
+// say that the subset was used; the same fit without the subset agrees with it.
+TEST(Fitter, LargeDataTakesTheSubsetPathToTheSameAnswer) {
+  const Model m = model("lambert+ggx");
+  const std::vector<double> truth = {0.2, 0.7, 0.08};
+  const FitData d = synthetic(m, truth, 50000, 0.5, 0.1, 85, 11);
+  auto s = fit(m, d, FitOptions{});
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_TRUE(s->subsampled);
+  expect_params_near(*s, truth, 1e-6);
+  EXPECT_TRUE(s->covariance_ok) << s->covariance_message;
+  FitOptions whole;
+  whole.start_subsample = 0;
+  auto w = fit(m, d, whole);
+  ASSERT_TRUE(w) << w.error().message;
+  EXPECT_FALSE(w->subsampled);
+  for (std::size_t j = 0; j < truth.size(); ++j)
+    EXPECT_NEAR(s->params[j], w->params[j], 1e-7 * std::abs(truth[j])) << s->names[j];
+  FitOptions bad;
+  bad.start_subsample = -1;
+  auto b = fit(m, d, bad);
+  ASSERT_FALSE(b);
+  EXPECT_THAT(b.error().message, HasSubstr("start_subsample"));
+}
+
 TEST(Fitter, PhongExponentOfTenThousand) {
   const Model m = model("lambert+phong");
   const std::vector<double> truth = {0.2, 0.7, 1e4};
