@@ -1,7 +1,8 @@
 # The command-line programs. Each is a thin main over the modules' libraries.
 gonio_add_program(gonio-sim SOURCES gonio_sim.cc DEPS gonio::sim CLI11::CLI11)
 gonio_add_program(gonio-hw SOURCES gonio_hw.cc
-                  DEPS gonio::instrument CLI11::CLI11 spdlog::spdlog fmt::fmt)
+                  DEPS gonio::instrument CLI11::CLI11 spdlog::spdlog fmt::fmt OpenCV::core
+                       OpenCV::imgcodecs)
 gonio_add_program(gonio-fit SOURCES gonio_fit.cc
                   DEPS gonio::brdf gonio::plot CLI11::CLI11 nlohmann_json::nlohmann_json)
 

@@ -3,6 +3,7 @@
 //
 //   gonio-hw --config FILE axis NAME status|home|stop|move DEGREES
 //   gonio-hw --config FILE light status|identify|on|off|open|close|monitor
+//   gonio-hw --config FILE camera info|grab -o IMAGE.png [--exposure MICROSECONDS]
 //   gonio-hw --config FILE gantry status|home|move LIGHT DETECTOR TILT AZIMUTH
 //                                |pair THETA_I PHI_I THETA_O PHI_O
 //
@@ -14,6 +15,9 @@
 // home switch included) comes closer to it than the gantry's minimum arm separation, or when
 // the other arm is not homed. The `gantry` commands home in a safe order and keep the arms
 // apart during every move.
+//
+// `camera grab` writes the frame as a PNG with the camera's own values: Mono8 as an 8-bit
+// image, Mono12 (0 … 4095) and Mono16 (0 … 65535) as 16-bit images, not rescaled.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -23,6 +27,8 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "gonio/instrument/instrument.h"
 #include "gonio/instrument/instrument_config.h"
@@ -199,6 +205,67 @@ Result<void> run_gantry(InstrumentConfig config, const std::string& op,
   return {};
 }
 
+Result<void> run_camera(const InstrumentConfig& config, const std::string& op,
+                        const std::string& output, const std::vector<double>& exposure) {
+  DeviceFactory factory(config);
+  auto opened = factory.open_camera();
+  if (!opened) return gonio::make_error(opened.error());
+  auto& camera = **opened;
+  if (op == "info") {
+    auto id = camera.identity();
+    if (!id) return gonio::make_error(id.error());
+    std::printf(
+        "camera: vendor=\"%s\" model=\"%s\" serial=\"%s\" version=\"%s\" user_name=\"%s\" "
+        "sensor=%dx%d transport=\"%s\"\n",
+        id->vendor.c_str(), id->model.c_str(), id->serial.c_str(), id->device_version.c_str(),
+        id->user_name.c_str(), id->sensor_width, id->sensor_height, id->transport.c_str());
+    auto features = camera.features();
+    if (!features) return gonio::make_error(features.error());
+    for (const gonio::drivers::FeatureInfo& f : *features)
+      std::printf("feature %s: value=\"%s\" range=\"%s\" unit=\"%s\" access=%s\n", f.name.c_str(),
+                  f.value.c_str(), f.range.c_str(), f.unit.c_str(), f.access.c_str());
+    return {};
+  }
+  if (!exposure.empty()) GONIO_TRY(camera.set_exposure_us(exposure.front()));
+  auto frame = camera.grab(config.camera->timeout);
+  if (!frame) return gonio::make_error(frame.error());
+  const auto& m = frame->meta;
+  const bool eight = m.format == gonio::drivers::PixelFormat::kMono8;
+  cv::Mat image(m.roi.height, m.roi.width, eight ? CV_8UC1 : CV_16UC1);
+  double sum = 0;
+  std::uint16_t lo = 0xFFFF, hi = 0;
+  for (int y = 0; y < m.roi.height; ++y)
+    for (int x = 0; x < m.roi.width; ++x) {
+      const std::uint16_t v = frame->pixels[std::size_t(y) * m.roi.width + x];
+      if (eight)
+        image.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(v);
+      else
+        image.at<std::uint16_t>(y, x) = v;
+      sum += v;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  bool written = false;
+  std::string why = "cv::imwrite returned false (unwritable folder or unknown extension?)";
+  try {
+    written = cv::imwrite(output, image);
+  } catch (const cv::Exception& e) {
+    why = e.what();
+  }
+  if (!written)
+    return gonio::make_error(ErrorCode::kIo, "camera grab: cannot write {}: {}", output, why);
+  const double n = std::max<double>(1.0, double(frame->pixels.size()));
+  std::printf(
+      "camera: block_id=%llu timestamp_ns=%llu width=%d height=%d offset_x=%d offset_y=%d "
+      "format=%s exposure_us=%.3f gain_db=%.3f black_level=%.3f mean=%.3f min=%u max=%u "
+      "file=\"%s\"\n",
+      static_cast<unsigned long long>(m.block_id),
+      static_cast<unsigned long long>(m.device_timestamp_ns), m.roi.width, m.roi.height, m.roi.x,
+      m.roi.y, std::string(gonio::drivers::to_string(m.format)).c_str(), m.exposure_us, m.gain_db,
+      m.black_level, sum / n, unsigned{lo}, unsigned{hi}, output.c_str());
+  return {};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -224,6 +291,15 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"status", "identify", "on", "off", "open", "close", "monitor"}));
 
+  std::string camera_op, camera_output;
+  std::vector<double> camera_exposure;
+  auto* camera =
+      app.add_subcommand("camera", "the camera: info|grab -o IMAGE.png [--exposure MICROSECONDS]");
+  camera->add_option("operation", camera_op)->required()->check(CLI::IsMember({"info", "grab"}));
+  camera->add_option("-o,--output", camera_output, "grab: the PNG file to write");
+  camera->add_option("--exposure", camera_exposure, "grab: exposure time in microseconds")
+      ->expected(1);
+
   std::string gantry_op;
   std::vector<double> gantry_args;
   auto* gantry = app.add_subcommand(
@@ -246,6 +322,13 @@ int main(int argc, char** argv) {
     return usage("axis NAME " + axis_op + " takes no value");
   if (gantry->parsed() && (gantry_op == "move" || gantry_op == "pair") && gantry_args.size() != 4)
     return usage("gantry " + gantry_op + " takes exactly four angles in degrees");
+  if (camera->parsed() && camera_op == "grab" && camera_output.empty())
+    return usage("camera grab needs -o IMAGE.png");
+  if (camera->parsed() && camera_op == "info" &&
+      (!camera_output.empty() || !camera_exposure.empty()))
+    return usage("camera info takes no -o or --exposure");
+  for (double v : camera_exposure)
+    if (!std::isfinite(v) || v <= 0) return usage("--exposure must be a positive number of µs");
   for (double v : axis_args)
     if (!std::isfinite(v)) return usage("angles must be finite numbers");
   for (double v : gantry_args)
@@ -257,9 +340,14 @@ int main(int argc, char** argv) {
     return 1;
   }
   Result<void> r;
-  if (axis->parsed()) r = run_axis(*config, axis_name, axis_op, axis_args);
-  else if (light->parsed()) r = run_light(*config, light_op);
-  else r = run_gantry(std::move(*config), gantry_op, gantry_args);
+  if (axis->parsed())
+    r = run_axis(*config, axis_name, axis_op, axis_args);
+  else if (light->parsed())
+    r = run_light(*config, light_op);
+  else if (camera->parsed())
+    r = run_camera(*config, camera_op, camera_output, camera_exposure);
+  else
+    r = run_gantry(std::move(*config), gantry_op, gantry_args);
   if (!r) {
     std::fprintf(stderr, "gonio-hw: %s\n", r.error().message.c_str());
     return 1;

@@ -14,7 +14,11 @@ gonio_add_library(drivers
     src/scpi_protocol.cc
     src/light_source.cc
     src/camera.cc
-  PUBLIC_DEPS gonio::common
-  PRIVATE_DEPS PkgConfig::MODBUS PkgConfig::SERIALPORT spdlog::spdlog)
+    src/gencp_port.cc
+    src/u3v_camera.cc
+    src/camera_config.cc
+  PUBLIC_DEPS gonio::common gonio::u3v
+  PRIVATE_DEPS PkgConfig::MODBUS PkgConfig::SERIALPORT spdlog::spdlog gonio::u3v_usb
+               gonio::genicam)
 target_compile_definitions(gonio_drivers PRIVATE GONIO_MAPS_DIR="${PROJECT_SOURCE_DIR}/drivers/maps")
 install(DIRECTORY maps/ DESTINATION share/gonio/maps)

@@ -20,3 +20,15 @@ target_link_libraries(gonio_sim PUBLIC gonio::u3v)
 # sensor_model.h, independent of the USB3 Vision device side.
 target_sources(gonio_sim PRIVATE src/camera_material.cc src/camera_scene.cc src/sensor_model.cc)
 target_link_libraries(gonio_sim PUBLIC gonio::brdf gonio::kinematics)
+
+# The simulated camera on the wire (issue 3): CameraDevice, with the GenICam XML of
+# sim/data/gonio-sim-camera.xml compiled in (regenerated when the XML changes).
+set(_gonio_camera_xml ${CMAKE_CURRENT_SOURCE_DIR}/data/gonio-sim-camera.xml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_gonio_camera_xml})
+file(READ ${_gonio_camera_xml} GONIO_SIM_CAMERA_XML)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/gonio_sim_camera_xml.cc
+     CONTENT "// Generated from sim/data/gonio-sim-camera.xml by sim/CMakeLists.txt.\nnamespace gonio::sim::detail {\nextern const char kGonioSimCameraXml[];\nconst char kGonioSimCameraXml[] = R\"gonioxml(@GONIO_SIM_CAMERA_XML@)gonioxml\";\n}  // namespace gonio::sim::detail\n"
+     @ONLY)
+target_sources(gonio_sim PRIVATE src/camera_device.cc
+                                 ${CMAKE_CURRENT_BINARY_DIR}/gonio_sim_camera_xml.cc)
+target_link_libraries(gonio_sim PRIVATE PkgConfig::LIBZIP)

@@ -56,6 +56,12 @@ Result<std::unique_ptr<drivers::LightSource>> DeviceFactory::open_light() {
   return drivers::LightSource::open(*config_.light);
 }
 
+Result<std::unique_ptr<drivers::Camera>> DeviceFactory::open_camera() {
+  if (!config_.camera)
+    return make_error(ErrorCode::kInvalidArgument, "{}: no [camera] table", config_.origin);
+  return drivers::open_camera(*config_.camera);
+}
+
 Result<std::unique_ptr<Instrument>> Instrument::open(InstrumentConfig config) {
   std::unique_ptr<Instrument> inst(new Instrument());
   inst->config_ = std::move(config);

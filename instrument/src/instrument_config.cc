@@ -426,7 +426,8 @@ Result<InstrumentConfig> load_instrument_config(const std::string& path) {
 Result<InstrumentConfig> parse_instrument_config(const TomlTable& doc) {
   // [sim] belongs to gonio-sim (sim/simulator.h), which reads it from the same file; it is
   // accepted here whatever it holds.
-  GONIO_TRY(doc.expect_only({"instrument", "timing", "bus", "axis", "light", "gantry", "sim"}));
+  GONIO_TRY(
+      doc.expect_only({"instrument", "timing", "bus", "axis", "light", "camera", "gantry", "sim"}));
   InstrumentConfig cfg;
   cfg.origin = doc.origin();
   auto instrument = doc.string_or("instrument", "ref4");
@@ -484,6 +485,14 @@ Result<InstrumentConfig> parse_instrument_config(const TomlTable& doc) {
     if (!serial) return make_error(serial.error());
     GONIO_TRY(claim_port(ports, light->serial.path, {serial->where("path"), "the light source"}));
     cfg.light = *light;
+  }
+
+  if (doc.contains("camera")) {
+    auto t = doc.table("camera");
+    if (!t) return make_error(t.error());
+    auto camera = drivers::parse_camera_config(*t);
+    if (!camera) return make_error(camera.error());
+    cfg.camera = *camera;
   }
 
   GONIO_TRY(parse_gantry(doc, cfg));

@@ -3,7 +3,7 @@
   The GenICam description of gonio-sim's camera (docs/simulator.md, "Simulated camera"),
   served zipped through the U3V manifest as a real camera serves its own. Feature names and
   units follow the SFNC; the registers behind them are the simulated camera's
-  (sim/src/camera_device.cc), little-endian, from 0x00100000:
+  (sim/src/camera_device.cc), little-endian, from 0x10000000 (sim::U3vDevice::kUserRegistersStart):
 
     0x00 SensorWidth      RO  u32        0x24 AcquisitionStart  WO  write 1
     0x04 SensorHeight     RO  u32        0x28 AcquisitionStop   WO  write 1
@@ -72,7 +72,7 @@
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="SensorWidthReg">
-    <Address>0x00100000</Address>
+    <Address>0x10000000</Address>
     <Length>4</Length>
     <AccessMode>RO</AccessMode>
     <pPort>Device</pPort>
@@ -86,7 +86,7 @@
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="SensorHeightReg">
-    <Address>0x00100004</Address>
+    <Address>0x10000004</Address>
     <Length>4</Length>
     <AccessMode>RO</AccessMode>
     <pPort>Device</pPort>
@@ -104,7 +104,7 @@
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="WidthReg">
-    <Address>0x00100008</Address>
+    <Address>0x10000008</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -127,7 +127,7 @@
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="HeightReg">
-    <Address>0x0010000C</Address>
+    <Address>0x1000000C</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -150,7 +150,7 @@
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="OffsetXReg">
-    <Address>0x00100010</Address>
+    <Address>0x10000010</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -173,7 +173,7 @@
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="OffsetYReg">
-    <Address>0x00100014</Address>
+    <Address>0x10000014</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -204,7 +204,7 @@
     <pValue>PixelFormatReg</pValue>
   </Enumeration>
   <IntReg Name="PixelFormatReg">
-    <Address>0x00100018</Address>
+    <Address>0x10000018</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -218,7 +218,7 @@
     <Unit>B</Unit>
   </Integer>
   <IntReg Name="PayloadSizeReg">
-    <Address>0x0010001C</Address>
+    <Address>0x1000001C</Address>
     <Length>4</Length>
     <AccessMode>RO</AccessMode>
     <pPort>Device</pPort>
@@ -228,7 +228,7 @@
 
   <!-- Acquisition -->
   <StructReg Comment="AcquisitionControl">
-    <Address>0x00100020</Address>
+    <Address>0x10000020</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -288,7 +288,7 @@
     <CommandValue>1</CommandValue>
   </Command>
   <IntReg Name="AcquisitionStartReg">
-    <Address>0x00100024</Address>
+    <Address>0x10000024</Address>
     <Length>4</Length>
     <AccessMode>WO</AccessMode>
     <pPort>Device</pPort>
@@ -302,7 +302,7 @@
     <CommandValue>1</CommandValue>
   </Command>
   <IntReg Name="AcquisitionStopReg">
-    <Address>0x00100028</Address>
+    <Address>0x10000028</Address>
     <Length>4</Length>
     <AccessMode>WO</AccessMode>
     <pPort>Device</pPort>
@@ -316,7 +316,7 @@
     <CommandValue>1</CommandValue>
   </Command>
   <IntReg Name="TriggerSoftwareReg">
-    <Address>0x0010002C</Address>
+    <Address>0x1000002C</Address>
     <Length>4</Length>
     <AccessMode>WO</AccessMode>
     <pPort>Device</pPort>
@@ -337,7 +337,7 @@
     <pValue>ExposureTimeRaw</pValue>
   </Converter>
   <IntReg Name="ExposureTimeRaw">
-    <Address>0x00100030</Address>
+    <Address>0x10000030</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -354,7 +354,7 @@
     <Unit>dB</Unit>
   </Float>
   <FloatReg Name="GainReg">
-    <Address>0x00100034</Address>
+    <Address>0x10000034</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -365,7 +365,7 @@
     <ToolTip>Offset added to every pixel, in DN of the 12-bit converter</ToolTip>
     <pValue>BlackLevelConverter</pValue>
     <Min>0</Min>
-    <Max>256</Max>
+    <Max>255</Max>
     <Unit>DN</Unit>
   </Float>
   <Converter Name="BlackLevelConverter">
@@ -374,7 +374,7 @@
     <pValue>BlackLevelRaw</pValue>
   </Converter>
   <IntReg Name="BlackLevelRaw">
-    <Address>0x00100038</Address>
+    <Address>0x10000038</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -394,7 +394,7 @@
     <pValue>DeviceTemperatureRaw</pValue>
   </Converter>
   <IntReg Name="DeviceTemperatureRaw">
-    <Address>0x0010003C</Address>
+    <Address>0x1000003C</Address>
     <Length>4</Length>
     <AccessMode>RO</AccessMode>
     <pPort>Device</pPort>
@@ -408,7 +408,7 @@
     <OffValue>0</OffValue>
   </Boolean>
   <MaskedIntReg Name="AcquisitionActiveBit">
-    <Address>0x00100040</Address>
+    <Address>0x10000040</Address>
     <Length>4</Length>
     <AccessMode>RO</AccessMode>
     <pPort>Device</pPort>

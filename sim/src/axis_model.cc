@@ -197,6 +197,7 @@ AxisSnapshot AxisModel::snapshot() {
   const double host = actual_ - offset_;
   s.actual = static_cast<std::int64_t>(std::llround(host / physics_.encoder_step) *
                                        static_cast<long long>(physics_.encoder_step));
+  s.true_position = actual_;
   s.velocity = cmd_v_;
   s.in_position = !s.moving && !awaiting_settle_ && fault_ == AxisFault::kNone &&
                   std::abs(target_host_ - host) <=

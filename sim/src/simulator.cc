@@ -15,15 +15,20 @@
 #include <toml++/toml.h>
 
 #include "control_socket.h"
+#include "gonio/brdf/factory.h"
+#include "gonio/brdf/merl.h"
 #include "gonio/common/toml_reader.h"
 #include "gonio/drivers/axis_profile.h"
 #include "gonio/drivers/register_map.h"
 #include "gonio/instrument/instrument_config.h"
 #include "gonio/sim/axis_model.h"
+#include "gonio/sim/camera_device.h"
+#include "gonio/sim/camera_scene.h"
 #include "gonio/sim/light_source_device.h"
 #include "gonio/sim/modbus_axis_device.h"
 #include "gonio/sim/modbus_server.h"
 #include "gonio/sim/pty.h"
+#include "gonio/sim/sensor_model.h"
 #include "gonio/sim/zaber_device.h"
 
 namespace gonio::sim {
@@ -142,6 +147,115 @@ std::optional<int> to_count(std::string_view word) {
   return v;
 }
 
+// The simulated camera's [sim.camera] table.
+struct CameraSimOptions {
+  CameraDeviceOptions device;
+  SensorOptions sensor;
+  SceneOptions scene;
+  std::optional<Material> sample;  // default: Lambertian, albedo 0.5
+  double white_reflectance = 0.99;
+  int render_threads = 1;
+  bool noise = true;
+};
+
+Result<Material> parse_material(const TomlTable& t) {
+  const bool has_model = t.contains("model"), has_merl = t.contains("merl");
+  if (has_model && has_merl)
+    return make_error(ErrorCode::kInvalidArgument, "{}: give either model or merl, not both",
+                      t.where("merl"));
+  if (has_merl) {
+    auto path = t.string("merl");
+    if (!path) return make_error(path.error());
+    auto channel = t.integer_in("merl_channel", 1, 0, 2);
+    if (!channel) return make_error(channel.error());
+    auto table = brdf::MerlTable::read(*path);
+    if (!table) return make_error(std::move(table).error().with_context(t.where("merl")));
+    auto m = Material::tabulated(std::make_shared<const brdf::MerlTable>(std::move(*table)),
+                                 static_cast<int>(*channel));
+    if (!m) return make_error(std::move(m).error().with_context(t.where("merl")));
+    return m;
+  }
+  if (!has_model) {
+    if (t.contains("params"))
+      return make_error(ErrorCode::kInvalidArgument, "{}: params without a model",
+                        t.where("params"));
+    return Material::lambertian(0.5);
+  }
+  auto name = t.string("model");
+  if (!name) return make_error(name.error());
+  auto model = brdf::make_model(*name);
+  if (!model) return make_error(std::move(model).error().with_context(t.where("model")));
+  std::vector<double> params = model->default_parameters();
+  auto given = t.table_or_empty("params");
+  if (!given) return make_error(given.error());
+  for (const std::string& key : given->keys()) {
+    const auto index = model->find_parameter(key);
+    if (!index) {
+      std::string known;
+      for (const auto& spec : model->parameters())
+        known += (known.empty() ? "" : ", ") + spec.name;
+      return make_error(ErrorCode::kInvalidArgument, "{}: not a parameter of {} (known: {})",
+                        given->where(key), *name, known);
+    }
+    auto v = given->number(key);
+    if (!v) return make_error(v.error());
+    params[static_cast<std::size_t>(*index)] = *v;
+  }
+  auto m = Material::analytic(std::move(*model), std::move(params));
+  if (!m) return make_error(std::move(m).error().with_context(t.where("params")));
+  return m;
+}
+
+Result<CameraSimOptions> parse_camera_sim(const TomlTable& sim, std::uint64_t seed) {
+  auto t = sim.table_or_empty("camera");
+  if (!t) return make_error(t.error());
+  GONIO_TRY(
+      t->expect_only({"model", "params", "merl", "merl_channel", "white_reflectance", "seed",
+                      "serial", "zipped", "temperature_c", "render_threads", "noise",
+                      "velvet_reflectance", "read_noise_e", "dark_current_e_per_s", "prnu_rms"}));
+  CameraSimOptions o;
+  auto sample = parse_material(*t);
+  if (!sample) return make_error(sample.error());
+  o.sample = std::move(*sample);
+  auto white = t->number_in("white_reflectance", o.white_reflectance, 0.01, 1.0);
+  if (!white) return make_error(white.error());
+  o.white_reflectance = *white;
+  auto camera_seed = t->integer_in("seed", static_cast<std::int64_t>(seed), 0,
+                                   std::numeric_limits<std::int64_t>::max());
+  if (!camera_seed) return make_error(camera_seed.error());
+  o.sensor.seed = static_cast<std::uint64_t>(*camera_seed);
+  auto serial = t->string_or("serial", "SIMCAM0001");
+  if (!serial) return make_error(serial.error());
+  o.device.serial_number = *serial;
+  auto zipped = t->boolean_or("zipped", true);
+  if (!zipped) return make_error(zipped.error());
+  o.device.genicam_zipped = *zipped;
+  auto temperature = t->number_in("temperature_c", o.device.temperature_c, -40, 120);
+  if (!temperature) return make_error(temperature.error());
+  o.device.temperature_c = *temperature;
+  auto threads = t->integer_in("render_threads", 1, 1, 64);
+  if (!threads) return make_error(threads.error());
+  o.render_threads = static_cast<int>(*threads);
+  auto noise = t->boolean_or("noise", true);
+  if (!noise) return make_error(noise.error());
+  o.noise = *noise;
+  auto velvet = t->number_in("velvet_reflectance", o.scene.velvet_reflectance, 0, 1);
+  if (!velvet) return make_error(velvet.error());
+  o.scene.velvet_reflectance = *velvet;
+  auto read_noise = t->number_in("read_noise_e", o.sensor.read_noise_e, 0, 1000);
+  if (!read_noise) return make_error(read_noise.error());
+  o.sensor.read_noise_e = *read_noise;
+  auto dark = t->number_in("dark_current_e_per_s", o.sensor.dark_current_e_per_s, 0, 1e6);
+  if (!dark) return make_error(dark.error());
+  o.sensor.dark_current_e_per_s = *dark;
+  auto prnu = t->number_in("prnu_rms", o.sensor.prnu_rms, 0, 0.5);
+  if (!prnu) return make_error(prnu.error());
+  o.sensor.prnu_rms = *prnu;
+  o.device.sensor_width = o.scene.optics.width_px;
+  o.device.sensor_height = o.scene.optics.height_px;
+  return o;
+}
+
 }  // namespace
 
 struct Simulator::Impl {
@@ -167,6 +281,20 @@ struct Simulator::Impl {
   std::unique_ptr<ModbusServer> tcp;
   std::unique_ptr<ModbusServer> rtu;
   std::unique_ptr<ControlSocket> control_socket;
+  // The camera last: its frame source reads the axes and the light source above.
+  struct Camera {
+    std::mutex mutex;  // the scene (its sample material)
+    std::optional<CameraScene> scene;
+    std::optional<SensorModel> sensor;
+    std::optional<Material> sample;
+    std::optional<Material> white;
+    bool white_mounted = false;
+    int threads = 1;
+    bool noise = true;
+    std::string prefix;  // PREFIX.control, PREFIX.stream
+    std::unique_ptr<CameraDevice> device;
+  };
+  std::unique_ptr<Camera> camera;
   std::vector<std::string> endpoints;
   std::mutex control_mutex;
 
@@ -187,7 +315,108 @@ struct Simulator::Impl {
   std::string control_line_device(LineDevice& device, std::string_view what,
                                   const std::vector<std::string_view>& w, std::size_t at);
   std::string light_status();
+  std::string control_camera(const std::vector<std::string_view>& w);
+  Result<std::vector<std::uint8_t>> render_frame(const ExposureRequest& r);
+  Result<void> start_camera(const TomlTable& sim, std::uint64_t seed, const std::string& prefix);
 };
+
+Result<std::vector<std::uint8_t>> Simulator::Impl::render_frame(const ExposureRequest& r) {
+  // The pose from where the axis models physically are (raw frame, counts from the home
+  // switch, so right also before homing), not where they were told to go.
+  Joints joints;
+  double* slot[] = {&joints.light_deg, &joints.detector_deg, &joints.tilt_deg, &joints.azimuth_deg};
+  for (std::size_t i = 0; i < kinematics::kJointNames.size(); ++i) {
+    SimAxis* a = axis(kinematics::kJointNames[i]);
+    if (a == nullptr) continue;
+    *slot[i] = a->model->snapshot().true_position / a->counts_per_degree;
+  }
+  LampState lamp;
+  if (light) {
+    lamp.lamp_on = light->lamp_on();
+    lamp.shutter_open = light->shutter_open();
+    lamp.relative_output = light->relative_output();
+  } else {
+    lamp.lamp_on = false;
+  }
+  ExposureSettings settings;
+  settings.exposure_us = r.exposure_us;
+  settings.gain_db = r.gain_db;
+  settings.black_level_dn = r.black_level_dn;
+  settings.format = r.format;
+  settings.noise = camera->noise;
+  std::lock_guard lock(camera->mutex);
+  auto rates = camera->scene->render(joints, lamp, r.roi, camera->threads);
+  if (!rates) return make_error(rates.error());
+  auto frame = camera->sensor->expose(*rates, settings, r.frame_index, camera->threads);
+  if (!frame) return make_error(frame.error());
+  return std::move(frame->data);
+}
+
+Result<void> Simulator::Impl::start_camera(const TomlTable& sim, std::uint64_t seed,
+                                           const std::string& prefix) {
+  auto options = parse_camera_sim(sim, seed);
+  if (!options) return make_error(options.error());
+  auto c = std::make_unique<Camera>();
+  auto white = Material::white_standard(options->white_reflectance);
+  if (!white) return make_error(white.error());
+  c->white = std::move(*white);
+  c->sample = *options->sample;
+  auto scene = CameraScene::create(options->scene, *options->sample);
+  if (!scene) return make_error(std::move(scene).error().with_context("sim.camera"));
+  c->scene.emplace(std::move(*scene));
+  options->sensor.width_px = options->scene.optics.width_px;
+  options->sensor.height_px = options->scene.optics.height_px;
+  auto sensor = SensorModel::create(options->sensor);
+  if (!sensor) return make_error(std::move(sensor).error().with_context("sim.camera"));
+  c->sensor.emplace(std::move(*sensor));
+  c->threads = options->render_threads;
+  c->noise = options->noise;
+  c->prefix = prefix;
+  options->device.time_scale = clock.scale();
+  GONIO_TRY(make_parent(prefix));
+  camera = std::move(c);
+  auto device = CameraDevice::start({prefix + ".control", prefix + ".stream"}, options->device,
+                                    [this](const ExposureRequest& r) { return render_frame(r); });
+  if (!device) {
+    camera.reset();
+    return make_error(std::move(device).error());
+  }
+  camera->device = std::move(*device);
+  endpoints.push_back(
+      fmt::format("camera: {}.control and {}.stream (USB3 Vision over sockets, "
+                  "serial {})",
+                  prefix, prefix, options->device.serial_number));
+  return {};
+}
+
+std::string Simulator::Impl::control_camera(const std::vector<std::string_view>& w) {
+  if (!camera || !camera->device) return "error: this instrument has no simulated camera";
+  if (w.size() == 2 && w[1] == "status") {
+    const CameraDeviceStatus s = camera->device->status();
+    bool white = false;
+    {
+      std::lock_guard lock(camera->mutex);
+      white = camera->white_mounted;
+    }
+    return fmt::format(
+        "ok host={} acquiring={} trigger={} exposing={} roi={}x{}+{}+{} format={} "
+        "exposure_us={:.0f} gain_db={:.2f} black_level={:.2f} frames={} errors={} material={}{}",
+        s.host_connected ? 1 : 0, s.acquiring ? 1 : 0, s.trigger_mode_on ? "on" : "off",
+        s.exposing ? 1 : 0, s.roi.width, s.roi.height, s.roi.offset_x, s.roi.offset_y,
+        to_string(s.format), s.exposure_us, s.gain_db, s.black_level_dn, s.frames_sent,
+        s.source_errors, white ? "white" : "sample",
+        s.last_error.empty() ? "" : " last_error=\"" + s.last_error + "\"");
+  }
+  if (w.size() == 3 && w[1] == "material") {
+    if (w[2] != "white" && w[2] != "sample")
+      return fmt::format("error: camera material: '{}' is not white or sample", w[2]);
+    std::lock_guard lock(camera->mutex);
+    camera->white_mounted = w[2] == "white";
+    camera->scene->set_sample(camera->white_mounted ? *camera->white : *camera->sample);
+    return fmt::format("ok material {}", w[2]);
+  }
+  return "error: usage: camera status|material white|sample";
+}
 
 std::string Simulator::Impl::control(const std::vector<std::string_view>& w) {
   if (w.empty()) return "error: empty command";
@@ -202,14 +431,15 @@ std::string Simulator::Impl::control(const std::vector<std::string_view>& w) {
       return fmt::format("error: no Zaber axis named '{}'", w[1]);
     return control_line_device(*a->zaber, fmt::format("zaber {}", w[1]), w, 2);
   }
+  if (w[0] == "camera") return control_camera(w);
   if (w[0] == "light") {
     if (!light) return "error: this instrument has no light source";
     if (w.size() == 2 && w[1] == "status") return light_status();
     if (w.size() < 2) return "error: usage: light status|delay MS|drop N|garble N|silent on|off";
     return control_line_device(*light, "light", w, 1);
   }
-  return fmt::format("error: unknown command '{}' (known: ping, time, axis, bus, zaber, light)",
-                     w[0]);
+  return fmt::format(
+      "error: unknown command '{}' (known: ping, time, axis, bus, zaber, light, camera)", w[0]);
 }
 
 std::string Simulator::Impl::control_axis(const std::vector<std::string_view>& w) {
@@ -336,6 +566,14 @@ void Simulator::stop() {
   for (auto& a : impl_->axes)
     if (a.zaber) a.zaber->stop();
   if (impl_->light) impl_->light->stop();
+  if (impl_->camera) {
+    std::unique_ptr<CameraDevice> device;
+    {
+      std::lock_guard lock(impl_->control_mutex);  // control_camera reads it
+      device = std::move(impl_->camera->device);
+    }
+    device.reset();
+  }
 }
 
 std::vector<std::string> Simulator::endpoints() const { return impl_->endpoints; }
@@ -353,7 +591,7 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
   auto sim = doc->table_or_empty("sim");
   if (!sim) return make_error(sim.error());
   // faults is an array, read below with toml++ itself.
-  GONIO_TRY(sim->expect_only({"time_scale", "seed", "faults", "axis", "light"}));
+  GONIO_TRY(sim->expect_only({"time_scale", "seed", "faults", "axis", "light", "camera"}));
   auto scale_value = sim->number_in("time_scale", 1.0, 0.01, 1000);
   if (!scale_value) return make_error(scale_value.error());
   const double scale = options.time_scale.value_or(*scale_value);
@@ -479,6 +717,14 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
                                           impl->light_pty->slave_path()));
   }
 
+  // The camera: USB3 Vision over two local sockets (a [camera] with usb = ... is a real
+  // camera, which the simulator does not stand in for).
+  if (cfg.camera && cfg.camera->kind == drivers::CameraConfig::Kind::kSocket) {
+    const std::string prefix = in_dir ? options.state_dir + "/camera" : cfg.camera->socket_prefix;
+    const std::uint64_t camera_seed = options.seed.value_or(static_cast<std::uint64_t>(*seed));
+    GONIO_TRY(impl->start_camera(*sim, camera_seed, prefix));
+  }
+
   auto simulator = std::unique_ptr<Simulator>(new Simulator(std::move(impl)));
   Impl& im = *simulator->impl_;
 
@@ -538,6 +784,10 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
     if (im.light_pty) {
       if (toml::table* serial = raw["light"]["serial"].as_table())
         serial->insert_or_assign("path", im.light_pty->client_path());
+    }
+    if (im.camera) {
+      if (toml::table* camera = raw["camera"].as_table())
+        camera->insert_or_assign("socket", im.camera->prefix);
     }
     raw.erase("sim");
     std::ostringstream out;

@@ -4,3 +4,7 @@ add_dependencies(cli_gonio_sim_hw_test gonio-sim gonio-hw)
 gonio_add_test(cli_gonio_fit_test SOURCES gonio_fit_test.cc LABEL unit
                DEPS gonio::common nlohmann_json::nlohmann_json)
 add_dependencies(cli_gonio_fit_test gonio-fit)
+# The camera commands of gonio-hw, against an in-process simulated camera and gonio-sim's.
+gonio_add_test(cli_gonio_camera_test SOURCES gonio_camera_test.cc LABEL sim
+               DEPS gonio::sim OpenCV::core OpenCV::imgcodecs)
+add_dependencies(cli_gonio_camera_test gonio-sim gonio-hw)

@@ -14,3 +14,8 @@ gonio_add_test(drivers_zaber_axis_test SOURCES zaber_axis_test.cc LABEL sim
                DEPS gonio::drivers gonio::sim)
 gonio_add_test(drivers_light_source_test SOURCES light_source_test.cc LABEL sim
                DEPS gonio::drivers gonio::sim)
+# The camera (issue 3): the simulated camera's registers, and U3vCamera against it.
+gonio_add_test(drivers_camera_device_test SOURCES camera_device_test.cc LABEL sim
+               DEPS gonio::drivers gonio::sim gonio::genicam gonio::u3v)
+gonio_add_test(drivers_u3v_camera_test SOURCES u3v_camera_test.cc LABEL sim
+               DEPS gonio::drivers gonio::sim)

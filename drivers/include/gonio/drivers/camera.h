@@ -45,8 +45,8 @@ struct FrameMetadata {
   std::uint64_t block_id = 0;
   std::uint64_t device_timestamp_ns = 0;
   double exposure_us = 0;  // as applied
-  double gain_db = 0;
-  double black_level = 0;  // DN
+  double gain_db = 0;      // NaN when the camera has no Gain feature
+  double black_level = 0;  // DN; NaN when the camera has no BlackLevel feature
   PixelFormat format = PixelFormat::kMono16;
   Roi roi;
 };

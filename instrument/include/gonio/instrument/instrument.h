@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "gonio/drivers/camera.h"
 #include "gonio/drivers/light_source.h"
 #include "gonio/drivers/modbus_bus.h"
 #include "gonio/instrument/instrument_config.h"
@@ -27,6 +28,8 @@ class DeviceFactory {
   // The driver wrapped in the motion layer with the axis's options.
   Result<std::unique_ptr<motion::AxisMotion>> open_axis(const std::string& axis);
   Result<std::unique_ptr<drivers::LightSource>> open_light();
+  // The camera of [camera], with its optional initial settings applied.
+  Result<std::unique_ptr<drivers::Camera>> open_camera();
 
   // The connection of a bus, made on first use and shared by the axes on it; nullptr when the
   // configuration has no such bus.

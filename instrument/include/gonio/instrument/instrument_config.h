@@ -1,4 +1,4 @@
-// The instrument configuration (TOML, REFERENCE.md §6): buses, axes, light source,
+// The instrument configuration (TOML, REFERENCE.md §6): buses, axes, light source, camera,
 // geometry constraints and timing, validated as a whole before anything is opened.
 //
 // The same file is read by gonio-sim (which serves what it describes, plus its [sim]
@@ -14,6 +14,7 @@
 #include "gonio/common/error.h"
 #include "gonio/common/time_scale.h"
 #include "gonio/common/toml_reader.h"
+#include "gonio/drivers/camera_config.h"
 #include "gonio/drivers/light_source.h"
 #include "gonio/drivers/modbus_axis.h"
 #include "gonio/drivers/modbus_bus.h"
@@ -45,6 +46,7 @@ struct InstrumentConfig {
   std::map<std::string, drivers::ModbusBusConfig> buses;
   std::vector<AxisEntry> axes;  // in file order
   std::optional<drivers::LightSourceConfig> light;
+  std::optional<drivers::CameraConfig> camera;  // [camera], optional
   kinematics::Ref4Options geometry;
   motion::GantryOptions gantry;
 

@@ -61,6 +61,8 @@ struct AxisSnapshot {
   AxisFault fault = AxisFault::kNone;
   double target = 0;             // last commanded target, counts (host frame)
   std::int64_t actual = 0;       // encoder reading, counts (host frame), quantised
+  double true_position = 0;      // where the axis physically is: raw frame (counts from the
+                                 // home switch), not quantised (the simulated camera's pose)
   double velocity = 0;           // profile velocity, counts/s
   std::uint16_t move_count = 0;  // completed moves and homings, wrapping
 };

@@ -5,11 +5,16 @@
 //   - every Modbus axis of the configuration on one loopback Modbus TCP server AND on one
 //     Modbus RTU pseudo-terminal at the same time (units as configured, maps as configured);
 //   - each Zaber axis on its own pty, the light source on its own pty;
+//   - the camera, when [camera] names a socket: a sim::CameraDevice (USB3 Vision over two
+//     local sockets, PREFIX.control and PREFIX.stream) whose frames are rendered by
+//     CameraScene and SensorModel at the axis models' true positions and the light source's
+//     state (lamp, shutter, relative output);
 //   - a control socket (a local stream socket, one command line in, one reply line out) for
 //     fault injection and inspection at run time; see control() for the commands.
 //
 // Where: with a state folder, on a free TCP port and on ptys linked from the folder
-// (rs485, zaber-NAME, light), so that parallel runs never collide; the folder then holds
+// (rs485, zaber-NAME, light) and camera sockets in it (camera.control, camera.stream), so
+// that parallel runs never collide; the folder then holds
 // instrument.toml, the input configuration with the addresses actually used and the time
 // scale (the client's view: [sim] is removed), written atomically once everything is up —
 // its appearance is the readiness signal. Without a state folder, at the addresses the
@@ -26,6 +31,12 @@
 //                             limit_margin_deg (switches this far beyond the soft limits),
 //                             servo_lag_s, encoder_step_counts, in_position_window_counts
 //   [sim.light]               the lamp's physics (see LightSourcePhysics)
+//   [sim.camera]              the camera: the sample material (model = "lambert+ggx",
+//                             params = { "lambert.rho" = 0.3 }, or merl = "PATH",
+//                             merl_channel = 1; default Lambertian ρ = 0.5),
+//                             white_reflectance, seed, serial, zipped, temperature_c,
+//                             render_threads, noise, velvet_reflectance, read_noise_e,
+//                             dark_current_e_per_s, prnu_rms (docs/simulator.md)
 #pragma once
 
 #include <memory>
@@ -66,6 +77,7 @@ class Simulator {
   //   bus tcp|rtu delay MS | drop N | bad_crc N | exception N | disconnect | reconnect | status
   //   zaber NAME | light:  delay MS | drop N | garble N | silent on|off
   //   light status
+  //   camera status | material white|sample
   // Thread-safe.
   std::string control(std::string_view line);
 

@@ -1,0 +1,56 @@
+// CameraConfig: the [camera] table of the instrument configuration, and opening the camera
+// it names.
+//
+//   [camera]
+//   socket = "/tmp/gonio-sim/camera"   # gonio-sim's camera: PREFIX.control, PREFIX.stream
+//   # usb = "serial:S123"              # or a real camera by u3v::UsbSelector (exactly one)
+//   timeout_ms = 1000                  # a grab waits exposure + this for its frame
+//   exposure_us = 10000                # optional settings applied when the camera opens
+//   gain_db = 0
+//   black_level = 16
+//   pixel_format = "Mono12"
+//
+// The optional settings are checked here only for sanity (finite, positive exposure); the
+// camera checks them against its own ranges when they are applied, and that error names
+// the feature and the bound.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "gonio/common/error.h"
+#include "gonio/common/toml_reader.h"
+#include "gonio/drivers/camera.h"
+#include "gonio/u3v/socket_transport.h"
+
+namespace gonio::drivers {
+
+struct CameraConfig {
+  enum class Kind { kSocket, kUsb };
+  Kind kind = Kind::kSocket;
+  std::string socket_prefix;  // kSocket: PREFIX.control and PREFIX.stream
+  std::string usb_selector;   // kUsb
+  std::chrono::milliseconds timeout{1000};
+  std::optional<double> exposure_us;
+  std::optional<double> gain_db;
+  std::optional<double> black_level;
+  std::optional<PixelFormat> pixel_format;
+
+  u3v::SocketPaths socket_paths() const {
+    return {socket_prefix + ".control", socket_prefix + ".stream"};
+  }
+  std::string describe() const;  // "socket /tmp/gonio-sim/camera" or "usb serial:S123"
+};
+
+// Keys read by other layers may be passed in `other_keys`.
+Result<CameraConfig> parse_camera_config(const TomlTable& table,
+                                         std::span<const std::string_view> other_keys = {});
+
+// Opens the camera (U3vCamera over a socket or libusb) and applies the optional settings.
+Result<std::unique_ptr<Camera>> open_camera(const CameraConfig& config);
+
+}  // namespace gonio::drivers
