@@ -8,3 +8,6 @@ add_dependencies(cli_gonio_fit_test gonio-fit)
 gonio_add_test(cli_gonio_camera_test SOURCES gonio_camera_test.cc LABEL sim
                DEPS gonio::sim OpenCV::core OpenCV::imgcodecs)
 add_dependencies(cli_gonio_camera_test gonio-sim gonio-hw)
+# gonio-sim renders full frames on both cores (over a second each in the sanitiser build):
+# run alone, so that the serial-line timeouts of a test beside it are not starved.
+set_tests_properties(cli_gonio_camera_test PROPERTIES RUN_SERIAL TRUE)

@@ -98,6 +98,24 @@ TEST(StreamReceiver, Mono16FullFramesInTenTransfers) {
   }
 }
 
+// A device numbers its blocks from 0 again each time the stream is enabled; a receiver
+// that is stopped and started must take the new stream's first block, not call it a repeat.
+TEST(StreamReceiver, BlockIdsStartAfreshWhenTheStreamIsEnabledAgain) {
+  StreamRig s(64, 16, u3v::pfnc::kMono8);
+  for (unsigned round = 0; round < 2; ++round) {
+    for (unsigned i = 0; i < 2; ++i) {
+      auto f = make_frame(64, 16, u3v::pfnc::kMono8, 10 * round + i);
+      s.send(f);
+      auto got = s.receiver->receive_frame(kWait);
+      ASSERT_TRUE(got) << "round " << round << ": " << got.error().message;
+      expect_same(*got, f);
+      EXPECT_EQ(got->block_id, i);
+    }
+    ASSERT_TRUE(s.receiver->stop());
+    ASSERT_TRUE(s.receiver->start());
+  }
+}
+
 TEST(StreamReceiver, Mono8WithBothFinalTransfers) {
   // 101 x 7 = 707 bytes, alignment 8: one transfer of 704 bytes, then a final transfer 2 of
   // one alignment unit (8) for the last 3 bytes.

@@ -135,6 +135,9 @@ Result<void> StreamReceiver::start() {
   GONIO_TRY(transport_.stream_flush());
   pending_leader_.reset();
   skipping_ = false;
+  // Block ids increase within one enabled stream; a device may start again from 0 (or
+  // from 1) whenever the stream is enabled anew, so the check starts afresh too.
+  last_block_id_.reset();
   return channel_.write_u32(sirm_ + sirm::kControl.offset, sirm::kControlStreamEnable);
 }
 
