@@ -4,7 +4,7 @@
 # corpus in fuzz/corpus/<name without _fuzz>/ (new inputs go to a scratch folder in the
 # build tree, never into the source tree). Longer runs by hand:
 #   build/ci-clang-asan/fuzz/NAME -max_total_time=600 fuzz/corpus/<corpus>
-set(GONIO_FUZZ_RUNS 20000 CACHE STRING "libFuzzer runs per fuzz test")
+set(GONIO_FUZZ_RUNS 100000 CACHE STRING "libFuzzer runs per fuzz test")
 
 function(gonio_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})

@@ -59,6 +59,13 @@ hw gantry pair 30 0 30 180
 hw gantry pair 45 0 60 180
 hw gantry pair 60 20 40 250
 hw gantry pair 75 0 75 180
+echo "== the camera: what it is, and one frame of the sample at the last pose"
+hw camera info > "$state/camera-info.txt"
+head -n 4 "$state/camera-info.txt"
+echo "   ... ($(wc -l < "$state/camera-info.txt") lines in all)"
+out="${GONIO_DEMO_OUT:-$root/build/demo}"
+hw camera grab -o "$out/demo-frame.png" --exposure 20000
+echo "   (written to $out/demo-frame.png: 1280 x 1024, 16-bit, the camera's values)"
 echo "== a request the instrument cannot reach is refused before anything moves"
 hw gantry pair 3 0 3 180 || true
 echo "== each axis"
