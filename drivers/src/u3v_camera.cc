@@ -190,7 +190,10 @@ Result<void> U3vCamera::connect_locked() {
   session->stream =
       std::make_unique<u3v::StreamReceiver>(*session->channel, *session->transport, *sirm);
   // A camera left acquiring by a previous host: stop it, so that ROI and format are free.
+  // Its stream may still be enabled too (a host killed mid-grab never disabled it), and a
+  // device refuses the SIRM sizes while it is: disable it before the first arm configures.
   if (session->nodes->contains("AcquisitionStop")) (void)session->execute("AcquisitionStop");
+  (void)session->stream->stop();
   session_ = std::move(session);
   return {};
 }
@@ -431,6 +434,9 @@ Result<Frame> U3vCamera::grab(milliseconds timeout) {
     frame.meta.black_level = *black;
 
     GONIO_TRY(s.arm());
+    // Whatever is queued on the stream before this trigger is not its frame (a late frame
+    // of an earlier grab, or of a trigger the device saw twice): drop it.
+    GONIO_TRY(s.transport->stream_flush());
     if (auto t = s.execute("TriggerSoftware"); !t) {
       (void)s.disarm();
       return make_error(std::move(t).error());

@@ -170,7 +170,11 @@ TEST_F(GonioSimCamera, ServesTheCameraAndWritesItsSocketIntoTheClientConfig) {
   ASSERT_EQ(info.exit_code, 0) << info.out;
   EXPECT_THAT(info.out, HasSubstr("model=\"gonio-sim-camera\""));
   EXPECT_THAT(info.out, HasSubstr("feature PixelFormat: value=\"Mono12\""));  // from [camera]
-  EXPECT_THAT(sim_.control("camera status"), HasSubstr("ok host=0"));
+  // The simulator notices the host has gone on its next pass after the socket closes.
+  EXPECT_TRUE(wait_until(
+      [&] { return sim_.control("camera status").find("ok host=0") != std::string::npos; },
+      std::chrono::seconds(10)))
+      << sim_.control("camera status");
   EXPECT_THAT(sim_.control("camera material grey"), HasSubstr("error: camera material"));
 }
 

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <thread>
 
 #include "gonio/sim/camera_device.h"
 #include "test_env.h"
@@ -66,6 +67,9 @@ struct CameraRig {
                                           last_request_ = r;
                                         }
                                         ++requests;
+                                        if (const int ms = delay_next_ms.exchange(0); ms > 0)
+                                          std::this_thread::sleep_for(
+                                              std::chrono::milliseconds(ms));
                                         return synthetic_frame(r);
                                       });
     if (!d) {
@@ -90,6 +94,7 @@ struct CameraRig {
   std::mutex mutex;
   sim::ExposureRequest last_request_;  // written on the exposure thread
   std::atomic<int> requests{0};
+  std::atomic<int> delay_next_ms{0};  // the next frame comes this much late
 };
 
 }  // namespace gonio::testing

@@ -187,6 +187,35 @@ TEST(U3vCamera, TimesOutWhenTheTriggerIsSwallowedAndRecovers) {
   EXPECT_EQ(again->pixels.size(), 64u * 16);
 }
 
+// A frame that comes after its grab gave up must never be taken for the next grab's: the
+// next grab returns the frame of its own trigger (the synthetic image encodes the index).
+TEST(U3vCamera, ALateFrameIsNeverTakenForTheNextTriggersFrame) {
+  CameraRig rig;
+  auto camera = open_camera(rig);
+  ASSERT_TRUE(camera);
+  ASSERT_TRUE(camera->set_roi({0, 0, 64, 16}));
+  ASSERT_TRUE(camera->set_exposure_us(1000));
+  ASSERT_TRUE(camera->grab(1000ms));
+  rig.delay_next_ms = 600;
+  auto late = camera->grab(100ms);
+  ASSERT_FALSE(late);
+  EXPECT_EQ(late.error().code, ErrorCode::kTimeout);
+  std::this_thread::sleep_for(800ms);  // the late frame is ready (and sent, if still armed)
+  for (int i = 0; i < 2; ++i) {
+    auto frame = camera->grab(1000ms);
+    ASSERT_TRUE(frame) << frame.error().message;
+    const std::uint64_t index = rig.last_request().frame_index;
+    int mismatches = 0;
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 64; ++x)
+        if (frame->pixels[std::size_t(y) * 64 + x] !=
+            testing::synthetic_value(x, y, index, sim::PixelFormat::kMono12))
+          ++mismatches;
+    EXPECT_EQ(mismatches, 0) << "grab " << i << " after the late one (frame index " << index
+                             << ")";
+  }
+}
+
 TEST(U3vCamera, ReconnectsAfterTheDeviceRestartsAndRestoresItsSettings) {
   CameraRig rig;
   auto camera = open_camera(rig);

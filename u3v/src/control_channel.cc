@@ -164,6 +164,9 @@ Result<ControlChannel::Reply> ControlChannel::exchange(std::uint16_t ack_id,
     }
     earlier_ids.push_back(id);
   }
+  // The ack of the last attempt may still come: drain it before the next command, which
+  // would otherwise read it as its own (with a request id it does not expect).
+  resync_ = true;
   return make_error(ErrorCode::kTimeout, "{} on {}: no ack within {} ms, {} attempt(s)", what,
                     transport_.describe(), timeout.count(), attempts);
 }
