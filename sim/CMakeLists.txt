@@ -10,6 +10,7 @@ gonio_add_library(sim
     src/light_source_device.cc
     src/control_socket.cc
     src/simulator.cc
+    src/camera_sim_options.cc
   PUBLIC_DEPS gonio::common gonio::drivers
   PRIVATE_DEPS gonio::instrument spdlog::spdlog)
 # The device side of USB3 Vision (issue 3): a generic U3V device over local sockets.

@@ -239,7 +239,14 @@ CameraDevice::~CameraDevice() {
   }
   cv_.notify_all();
   if (thread_.joinable()) thread_.join();
-  device_.reset();  // stops the control thread (and with it the hooks) first
+  // Taken out under the lock the register hooks read it with, then destroyed outside it:
+  // destroying it stops the control thread, whose hooks take that lock.
+  std::unique_ptr<U3vDevice> device;
+  {
+    std::lock_guard lock(mutex_);
+    device = std::move(device_);
+  }
+  device.reset();
 }
 
 std::uint64_t CameraDevice::payload_size_locked() const {

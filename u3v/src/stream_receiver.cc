@@ -99,16 +99,20 @@ Result<void> StreamReceiver::configure() {
     return make_error(layout.error().code, "{}: SIRM: {}", transport_.describe(),
                       layout.error().message);
   }
-  layout->max_leader_size = static_cast<std::uint32_t>(align_up(*leader, layout->alignment));
-  layout->max_trailer_size = static_cast<std::uint32_t>(align_up(*trailer, layout->alignment));
-  if (*leader < kImageLeaderSize || layout->max_leader_size > limit ||
-      *trailer < kGenericTrailerSize || layout->max_trailer_size > limit) {
+  // Rounded up in 64 bits and compared before narrowing, so that a size near 2³² from the
+  // device cannot wrap to a small number and pass the check.
+  const std::uint64_t leader_max = align_up(std::uint64_t{*leader}, layout->alignment);
+  const std::uint64_t trailer_max = align_up(std::uint64_t{*trailer}, layout->alignment);
+  if (*leader < kImageLeaderSize || leader_max > limit || *trailer < kGenericTrailerSize ||
+      trailer_max > limit) {
     return make_error(ErrorCode::kProtocol,
                       "{}: SIRM required leader size {} and trailer size {} must be at least {} "
                       "and {} and fit the {}-byte transfer limit",
                       transport_.describe(), *leader, *trailer, kImageLeaderSize,
                       kGenericTrailerSize, limit);
   }
+  layout->max_leader_size = static_cast<std::uint32_t>(leader_max);
+  layout->max_trailer_size = static_cast<std::uint32_t>(trailer_max);
   GONIO_TRY(channel_.write_u32(sirm_ + sirm::kMaximumLeaderSize.offset, layout->max_leader_size));
   GONIO_TRY(channel_.write_u32(sirm_ + sirm::kMaximumTrailerSize.offset, layout->max_trailer_size));
   GONIO_TRY(
