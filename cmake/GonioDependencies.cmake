@@ -14,6 +14,8 @@ pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0>=1.0.26)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.7)
 # The durable store (store/): STRICT tables need SQLite 3.37.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.37)
+# The daemon's HTTP server and gonioctl's client (header plus library, Debian's libcpp-httplib-dev).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 find_package(pugixml REQUIRED)
 
 # OpenCV from Debian's split packages, which ship neither OpenCVConfig.cmake nor opencv4.pc

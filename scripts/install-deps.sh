@@ -14,6 +14,8 @@ packages=(
   libpugixml-dev libzip-dev
   # the durable store (SQLite)
   libsqlite3-dev
+  # the daemon's HTTP API (server and client)
+  libcpp-httplib-dev
   # plumbing
   libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libexpected-dev nlohmann-json3-dev
   # tests and benchmarks

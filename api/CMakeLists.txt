@@ -1,0 +1,13 @@
+# gonio::api: goniod's HTTP API (docs/api.md) — the server over engine::Control and the
+# store (server.h), the JSON of the API (api_json.h), the bearer token (token.h), the
+# daemon's configuration (daemon_config.h, docs/config.md) — and the client gonioctl uses
+# (client.h).
+gonio_add_library(api
+  SOURCES
+    src/api_json.cc
+    src/daemon_config.cc
+    src/server.cc
+    src/token.cc
+    src/client.cc
+  PUBLIC_DEPS gonio::common gonio::engine nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::HTTPLIB gonio::store gonio::brdf spdlog::spdlog fmt::fmt)

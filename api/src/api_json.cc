@@ -1,0 +1,1 @@
+// Placeholder of the skeleton; its owner fills it.

@@ -1,0 +1,10 @@
+# gonio::engine: the run engine of goniod (docs/daemon.md) — the Control interface the API
+# serves (control.h), the event stream (events.h) and RunEngine (engine.h), which runs the
+# queue of sweep plans over the instrument: move, settle, expose (HDR), pipeline, commit.
+gonio_add_library(engine
+  SOURCES
+    src/control.cc
+    src/events.cc
+  PUBLIC_DEPS gonio::common gonio::kinematics gonio::plan gonio::store gonio::calibration
+              gonio::instrument nlohmann_json::nlohmann_json
+  PRIVATE_DEPS spdlog::spdlog fmt::fmt)

@@ -1,0 +1,1 @@
+# goniod's HTTP API and its client.

@@ -1,0 +1,1 @@
+# goniod's run engine (owner: the engine's tests).
