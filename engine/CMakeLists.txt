@@ -4,6 +4,7 @@
 gonio_add_library(engine
   SOURCES
     src/control.cc
+    src/engine.cc
     src/events.cc
   PUBLIC_DEPS gonio::common gonio::kinematics gonio::plan gonio::store gonio::calibration
               gonio::instrument nlohmann_json::nlohmann_json
