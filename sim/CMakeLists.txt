@@ -11,6 +11,8 @@ gonio_add_library(sim
     src/control_socket.cc
     src/simulator.cc
     src/camera_sim_options.cc
+    src/counter_rng.cc
+    src/noise_keys.cc
   PUBLIC_DEPS gonio::common gonio::drivers
   PRIVATE_DEPS gonio::instrument spdlog::spdlog)
 # The device side of USB3 Vision (issue 3): a generic U3V device over local sockets.

@@ -111,6 +111,8 @@ void AxisModel::complete_locked() {
     homed_ = true;
     offset_ = 0;  // the home switch is raw 0: reading 0 there from now on
   }
+  // In position: the servo holds the commanded position exactly (the header says why).
+  if (!stuck_) actual_ = cmd_;
 }
 
 void AxisModel::step_locked(double t) {
@@ -203,6 +205,7 @@ AxisSnapshot AxisModel::snapshot() {
                   std::abs(target_host_ - host) <=
                       (stuck_ ? stiction_counts_ + 1 : physics_.in_position_window);
   s.move_count = move_count_;
+  s.commands = commands_;
   return s;
 }
 
@@ -239,6 +242,7 @@ AxisRefusal AxisModel::start_move(double target, double velocity, double accel) 
   stuck_ = false;
   plan_locked(t_, raw, v, a);
   awaiting_settle_ = true;
+  ++commands_;
   return AxisRefusal::kNone;
 }
 
@@ -251,6 +255,7 @@ AxisRefusal AxisModel::start_home() {
   target_host_ = 0;
   plan_locked(t_, 0.0, physics_.homing_velocity, physics_.max_accel);
   awaiting_settle_ = true;
+  ++commands_;
   return AxisRefusal::kNone;
 }
 

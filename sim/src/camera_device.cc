@@ -172,8 +172,11 @@ Result<void> CameraDeviceOptions::validate() const {
   return {};
 }
 
-CameraDevice::CameraDevice(const CameraDeviceOptions& options, FrameSource source)
-    : options_(options), source_(std::move(source)) {
+CameraDevice::CameraDevice(const CameraDeviceOptions& options, FrameSource source,
+                           ExposureStart on_exposure_start)
+    : options_(options),
+      source_(std::move(source)),
+      on_exposure_start_(std::move(on_exposure_start)) {
   width_ = static_cast<std::uint32_t>(options.sensor_width);
   height_ = static_cast<std::uint32_t>(options.sensor_height);
   pixel_format_ = pfnc_of(options.format);
@@ -185,11 +188,13 @@ CameraDevice::CameraDevice(const CameraDeviceOptions& options, FrameSource sourc
 
 Result<std::unique_ptr<CameraDevice>> CameraDevice::start(const u3v::SocketPaths& paths,
                                                           const CameraDeviceOptions& options,
-                                                          FrameSource source) {
+                                                          FrameSource source,
+                                                          ExposureStart on_exposure_start) {
   GONIO_TRY(options.validate());
   if (!source)
     return make_error(ErrorCode::kInvalidArgument, "simulated camera: no frame source given");
-  std::unique_ptr<CameraDevice> camera(new CameraDevice(options, std::move(source)));
+  std::unique_ptr<CameraDevice> camera(
+      new CameraDevice(options, std::move(source), std::move(on_exposure_start)));
 
   U3vDeviceDescription d;
   d.manufacturer = "gonio";
@@ -441,7 +446,8 @@ void CameraDevice::expose_loop() {
     if (pending_triggers_ > 0) --pending_triggers_;
     ++free_run_frames_;
     exposing_ = true;
-    const ExposureRequest request = request_locked();
+    ExposureRequest request = request_locked();
+    if (on_exposure_start_) request.noise_key = on_exposure_start_(request);
     ++frame_index_;
     // The exposure takes its time in simulated time; AcquisitionStop or shutdown aborts it.
     const auto until =

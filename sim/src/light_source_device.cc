@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <numbers>
 
+#include "gonio/sim/counter_rng.h"
+
 namespace gonio::sim {
 
 namespace scpi = gonio::drivers::scpi;
@@ -12,6 +14,8 @@ namespace scpi = gonio::drivers::scpi;
 namespace {
 
 constexpr std::size_t kErrorQueueSize = 16;
+// From this many warm-up time constants after switching on, the lamp is at its set point.
+constexpr double kWarmAfterTimeConstants = 20;
 
 std::optional<bool> on_off(std::string_view p) {
   if (scpi::keyword_matches(p, "ON") || p == "1") return true;
@@ -79,17 +83,18 @@ Result<LightSourcePhysics> parse_light_source_physics(const TomlTable& table,
 }
 
 LightSourceDevice::LightSourceDevice(int master_fd, std::string port_name, const SimClock& clock,
-                                     LightSourcePhysics physics)
+                                     LightSourcePhysics physics, MonitorNoiseKey noise_key)
     : LineDevice(master_fd, std::move(port_name)),
       clock_(clock),
       physics_(std::move(physics)),
-      rng_(physics_.seed) {}
+      noise_key_(std::move(noise_key)) {}
 
 LightSourceDevice::~LightSourceDevice() { stop(); }
 
 double LightSourceDevice::relative_output_locked(double t) const {
   if (!lamp_on_) return 0;
-  const double warm = 1 - std::exp(-std::max(0.0, t - on_since_) / physics_.warmup_s);
+  const double since = std::max(0.0, t - on_since_) / physics_.warmup_s;
+  const double warm = since >= kWarmAfterTimeConstants ? 1.0 : 1 - std::exp(-since);
   const double drift =
       physics_.drift_amplitude *
       std::sin(2 * std::numbers::pi * t / physics_.drift_period_s + physics_.drift_phase);
@@ -182,9 +187,11 @@ std::optional<std::string> LightSourceDevice::handle_line(std::string_view line)
   }
   if (scpi::header_matches(h, "SOURce:POWer?")) return answer(fmt::format("{}", power_percent_));
   if (scpi::header_matches(h, "MEASure:MONitor?")) {
+    const std::uint64_t key = noise_key_ ? noise_key_() : readings_++;
+    const double n = counter_rng::Stream(physics_.seed, key, kMonitorStream).normal();
     const double current = physics_.responsivity_a_per_w * physics_.monitor_fraction *
                            physics_.nominal_output_w * relative_output_locked(clock_.now()) *
-                           (1 + physics_.noise_rel * normal_(rng_));
+                           (1 + physics_.noise_rel * n);
     return answer(fmt::format("{:.6e}", current));
   }
   if (scpi::header_matches(h, "SYSTem:ERRor?") || scpi::header_matches(h, "SYSTem:ERRor:NEXT?")) {

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -26,6 +27,7 @@
 #include "gonio/sim/light_source_device.h"
 #include "gonio/sim/modbus_axis_device.h"
 #include "gonio/sim/modbus_server.h"
+#include "gonio/sim/noise_keys.h"
 #include "gonio/sim/pty.h"
 #include "gonio/sim/sensor_model.h"
 #include "gonio/sim/zaber_device.h"
@@ -166,6 +168,10 @@ struct Simulator::Impl {
   std::vector<std::shared_ptr<const drivers::RegisterMap>> maps;
   // Declared before the servers: the servers (and their threads) go first on destruction.
   std::vector<SimAxis> axes;
+  // What the camera's and the monitor's noise are keyed on (reads the axes above and
+  // what the holder carries: 0 the sample, 1 the white standard, 2 the target, 3 the mirror).
+  std::unique_ptr<NoiseKeys> noise_keys;
+  std::atomic<std::uint64_t> mounted_tag{0};
   std::optional<Pty> light_pty;
   std::unique_ptr<LightSourceDevice> light;
   std::unique_ptr<ModbusServer> tcp;
@@ -201,6 +207,22 @@ struct Simulator::Impl {
     return names;
   }
 
+  // The commanded targets and the accepted move and home commands of the joints' axes, and
+  // what the holder carries.
+  GantryCommand gantry_command() {
+    static_assert(kinematics::kJointNames.size() == GantryCommand{}.targets.size());
+    GantryCommand g;
+    g.mounted = mounted_tag.load();
+    for (std::size_t i = 0; i < kinematics::kJointNames.size(); ++i) {
+      SimAxis* a = axis(kinematics::kJointNames[i]);
+      if (a == nullptr) continue;
+      const AxisSnapshot s = a->model->snapshot();
+      g.targets[i] = s.target;
+      g.commands += s.commands;
+    }
+    return g;
+  }
+
   std::string control(const std::vector<std::string_view>& w);
   std::string control_axis(const std::vector<std::string_view>& w);
   std::string control_bus(const std::vector<std::string_view>& w);
@@ -213,8 +235,11 @@ struct Simulator::Impl {
 };
 
 Result<std::vector<std::uint8_t>> Simulator::Impl::render_frame(const ExposureRequest& r) {
-  // The pose from where the axis models physically are (raw frame, counts from the home
-  // switch, so right also before homing), not where they were told to go.
+  // The noise keyed when the exposure began (r.noise_key, from NoiseKeys: where the gantry
+  // was sent, the exposure and the frames since the last move command); the pose from where
+  // the axis models physically are (raw frame, counts from the home switch, so right also
+  // before homing): once an axis is in position, exactly its commanded position
+  // (axis_model.h).
   Joints joints;
   double* slot[] = {&joints.light_deg, &joints.detector_deg, &joints.tilt_deg, &joints.azimuth_deg};
   for (std::size_t i = 0; i < kinematics::kJointNames.size(); ++i) {
@@ -239,7 +264,7 @@ Result<std::vector<std::uint8_t>> Simulator::Impl::render_frame(const ExposureRe
   std::lock_guard lock(camera->mutex);
   auto rates = camera->scene->render(joints, lamp, r.roi, camera->threads);
   if (!rates) return make_error(rates.error());
-  auto frame = camera->sensor->expose(*rates, settings, r.frame_index, camera->threads);
+  auto frame = camera->sensor->expose(*rates, settings, r.noise_key, camera->threads);
   if (!frame) return make_error(frame.error());
   return std::move(frame->data);
 }
@@ -271,8 +296,10 @@ Result<void> Simulator::Impl::start_camera(const TomlTable& sim, std::uint64_t s
   options->device.time_scale = clock.scale();
   GONIO_TRY(make_parent(prefix));
   camera = std::move(c);
-  auto device = CameraDevice::start({prefix + ".control", prefix + ".stream"}, options->device,
-                                    [this](const ExposureRequest& r) { return render_frame(r); });
+  auto device = CameraDevice::start(
+      {prefix + ".control", prefix + ".stream"}, options->device,
+      [this](const ExposureRequest& r) { return render_frame(r); },
+      [this](const ExposureRequest& r) { return noise_keys->next_frame(r.exposure_us).value; });
   if (!device) {
     camera.reset();
     return make_error(std::move(device).error());
@@ -294,13 +321,15 @@ std::string Simulator::Impl::control_camera(const std::vector<std::string_view>&
       std::lock_guard lock(camera->mutex);
       mounted = camera->mounted;
     }
+    const FrameKey key = noise_keys->peek();
     return fmt::format(
         "ok host={} acquiring={} trigger={} exposing={} roi={}x{}+{}+{} format={} "
-        "exposure_us={:.0f} gain_db={:.2f} black_level={:.2f} frames={} errors={} material={}{}",
+        "exposure_us={:.0f} gain_db={:.2f} black_level={:.2f} frames={} errors={} material={} "
+        "pose_key={:016x} frames_since_move={}{}",
         s.host_connected ? 1 : 0, s.acquiring ? 1 : 0, s.trigger_mode_on ? "on" : "off",
         s.exposing ? 1 : 0, s.roi.width, s.roi.height, s.roi.offset_x, s.roi.offset_y,
         to_string(s.format), s.exposure_us, s.gain_db, s.black_level_dn, s.frames_sent,
-        s.source_errors, mounted,
+        s.source_errors, mounted, key.pose, key.index,
         s.last_error.empty() ? "" : " last_error=\"" + s.last_error + "\"");
   }
   if (w.size() == 3 && w[1] == "material") {
@@ -319,6 +348,7 @@ std::string Simulator::Impl::control_camera(const std::vector<std::string_view>&
                                                    : *camera->sample);
     }
     camera->mounted = std::string(what);
+    mounted_tag = what == "sample" ? 0 : what == "white" ? 1 : what == "target" ? 2 : 3;
     return fmt::format("ok material {}", what);
   }
   return "error: usage: camera status|material sample|white|target|mirror";
@@ -552,6 +582,9 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
     impl->axes.push_back(std::move(a));
   }
 
+  Impl* const im_ptr = impl.get();
+  impl->noise_keys = std::make_unique<NoiseKeys>([im_ptr] { return im_ptr->gantry_command(); });
+
   // Zaber axes, each on its own pty.
   for (Impl::SimAxis& a : impl->axes) {
     if (a.entry->kind != AxisEntry::Kind::kZaber) continue;
@@ -615,8 +648,10 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
     auto pty = Pty::open(link);
     if (!pty) return make_error(std::move(pty.error()).with_context("light source"));
     impl->light_pty = std::move(*pty);
+    NoiseKeys* keys = impl->noise_keys.get();
     impl->light = std::make_unique<LightSourceDevice>(
-        impl->light_pty->master_fd(), impl->light_pty->client_path(), impl->clock, *physics);
+        impl->light_pty->master_fd(), impl->light_pty->client_path(), impl->clock, *physics,
+        [keys] { return keys->next_monitor_reading(); });
     GONIO_TRY(impl->light->start());
     impl->endpoints.push_back(fmt::format("light source: {} -> {}",
                                           impl->light_pty->client_path(),

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "test_env.h"
 
@@ -170,6 +171,60 @@ TEST(AxisModel, QuickStopThenDisableLeavesTheNextHomingEnabled) {
                          std::chrono::seconds(5)));
   EXPECT_TRUE(m.snapshot().enabled);
   EXPECT_NEAR(static_cast<double>(m.snapshot().actual), -5000, 2);
+}
+
+// Once a move completes (in position after its profile), the servo holds the commanded
+// position exactly: where the axis rests does not depend on when, or how often, the model
+// was polled, even with a servo lag slow enough that the first-order approach would still
+// be creeping (docs/simulator.md, "Determinism").
+TEST(AxisModel, HoldsExactlyTheCommandedPositionOnceInPosition) {
+  SimClock clock(TimeScale(20));
+  AxisPhysics p = physics();
+  p.servo_lag_s = 0.05;            // 10 times the default: ~100 counts behind when the profile ends
+  p.following_error_limit = 5000;  // v·lag = 1000 counts at full speed
+  AxisModel polled(clock, p);
+  AxisModel idle(clock, p);
+  home(polled);
+  home(idle);
+  EXPECT_EQ(polled.snapshot().true_position, 0.0);  // the home switch, exactly
+  ASSERT_EQ(polled.start_move(12345, 20000, 40000), AxisRefusal::kNone);
+  ASSERT_EQ(idle.start_move(12345, 20000, 40000), AxisRefusal::kNone);
+  // One polled every millisecond of wall time, the other not at all until the first is done.
+  ASSERT_TRUE(wait_until([&] { return polled.snapshot().move_count == 2; },
+                         std::chrono::seconds(10), std::chrono::milliseconds(1)));
+  AxisSnapshot s = polled.snapshot();
+  EXPECT_TRUE(s.in_position);
+  EXPECT_EQ(s.true_position, 12345.0);
+  EXPECT_EQ(s.actual, 12345);
+  ASSERT_TRUE(
+      wait_until([&] { return idle.snapshot().move_count == 2; }, std::chrono::seconds(10)));
+  EXPECT_EQ(idle.snapshot().true_position, 12345.0);
+  // It stays there.
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(polled.snapshot().true_position, 12345.0);
+  EXPECT_EQ(idle.snapshot().true_position, 12345.0);
+}
+
+// The commands a drive accepted, for the simulator's noise keys: every move (also one to
+// where the axis already is) and every homing; a refused command is not one.
+TEST(AxisModel, CountsAcceptedMoveAndHomeCommands) {
+  SimClock clock(TimeScale(50));
+  AxisModel m(clock, physics());
+  EXPECT_EQ(m.snapshot().commands, 0u);
+  EXPECT_EQ(m.start_move(1000, 1000, 1000), AxisRefusal::kNotEnabled);
+  EXPECT_EQ(m.start_home(), AxisRefusal::kNotEnabled);
+  EXPECT_EQ(m.snapshot().commands, 0u);
+  home(m);
+  EXPECT_EQ(m.snapshot().commands, 1u);
+  ASSERT_EQ(m.start_move(2000, 20000, 40000), AxisRefusal::kNone);
+  ASSERT_TRUE(wait_until([&] { return m.snapshot().move_count == 2; }, std::chrono::seconds(10)));
+  ASSERT_EQ(m.start_move(2000, 20000, 40000), AxisRefusal::kNone);  // zero length
+  AxisSnapshot s = m.snapshot();
+  EXPECT_EQ(s.commands, 3u);
+  EXPECT_EQ(s.target, 2000);
+  m.set_stop_held(true);
+  EXPECT_EQ(m.start_move(3000, 20000, 40000), AxisRefusal::kStopHeld);
+  EXPECT_EQ(m.snapshot().commands, 3u);
 }
 
 }  // namespace

@@ -8,6 +8,16 @@
 // watchdog. Every protocol front end of the simulator (Modbus with any register map, Zaber
 // ASCII) drives the same model, so all axes behave alike whatever their wire protocol.
 //
+// Holding position: when a move or homing completes (its profile has ended and the encoder
+// is within the in-position window of the target, the moment MOVE_COUNT counts it), the
+// servo holds the commanded position exactly, as a position loop with integral action holds
+// its target count; the rest of the first-order approach (at most the window; 0.1 … 0.5
+// counts with the default 5 ms lag), which the lag would close over a few time constants, is
+// closed at once. So where a settled axis rests, and what the simulated camera sees there,
+// is a function of the commanded target alone, not of when or how often the model was
+// polled (docs/simulator.md, "Determinism"). An axis held short by injected stiction rests
+// where it stuck.
+//
 // The model is evaluated lazily: each call first advances the physics to the clock's now in
 // fixed steps of `step_s`. All public members are thread-safe.
 #pragma once
@@ -65,6 +75,8 @@ struct AxisSnapshot {
                                  // home switch), not quantised (the simulated camera's pose)
   double velocity = 0;           // profile velocity, counts/s
   std::uint16_t move_count = 0;  // completed moves and homings, wrapping
+  std::uint64_t commands = 0;    // accepted move and home commands since power-on (also a
+                                 // move to where the axis is; refused ones are not counted)
 };
 
 // Why a command was refused.
@@ -137,6 +149,7 @@ class AxisModel {
   bool disable_after_stop_ = false;
   AxisFault fault_ = AxisFault::kNone;
   std::uint16_t move_count_ = 0;
+  std::uint64_t commands_ = 0;
   bool stalled_ = false;
   double stiction_counts_ = 0;
   int stiction_moves_ = 0;

@@ -53,11 +53,17 @@ struct ExposureRequest {
   Roi roi;                    // sensor pixels, binning 1
   PixelFormat format = PixelFormat::kMono12;
   std::uint64_t frame_index = 0;  // counts exposures from 0 since the device started
+  std::uint64_t noise_key = 0;    // from the ExposureStart hook, when the exposure began
 };
 
 // The pixels of one exposure: roi.width × roi.height values, row-major, little-endian,
 // bytes_per_pixel(format) bytes each. An error is logged and the frame is not sent.
 using FrameSource = std::function<Result<std::vector<std::uint8_t>>(const ExposureRequest&)>;
+// Called when an exposure begins, with its settings (noise_key still 0), on the exposure
+// thread with the device's lock held (it must not call back into the device); its result
+// becomes the request's noise_key. gonio-sim keys the frame's noise there (noise_keys.h), so
+// that a frame counts among those since a move when it was taken, not when it was read out.
+using ExposureStart = std::function<std::uint64_t(const ExposureRequest&)>;
 
 struct CameraDeviceOptions {
   std::string serial_number = "SIMCAM0001";
@@ -98,7 +104,8 @@ class CameraDevice {
 
   static Result<std::unique_ptr<CameraDevice>> start(const u3v::SocketPaths& paths,
                                                      const CameraDeviceOptions& options,
-                                                     FrameSource source);
+                                                     FrameSource source,
+                                                     ExposureStart on_exposure_start = {});
   ~CameraDevice();
   CameraDevice(const CameraDevice&) = delete;
   CameraDevice& operator=(const CameraDevice&) = delete;
@@ -117,7 +124,8 @@ class CameraDevice {
   static std::string_view genicam_xml();
 
  private:
-  CameraDevice(const CameraDeviceOptions& options, FrameSource source);
+  CameraDevice(const CameraDeviceOptions& options, FrameSource source,
+               ExposureStart on_exposure_start);
   std::uint16_t read(std::uint64_t offset, std::span<std::uint8_t> out);
   std::uint16_t write(std::uint64_t offset, std::span<const std::uint8_t> data);
   std::uint16_t write_register(std::uint64_t offset, std::uint32_t value);
@@ -128,6 +136,7 @@ class CameraDevice {
 
   CameraDeviceOptions options_;
   FrameSource source_;
+  ExposureStart on_exposure_start_;
   std::unique_ptr<U3vDevice> device_;
 
   mutable std::mutex mutex_;

@@ -3,16 +3,24 @@
 // gonio/drivers/scpi_protocol.h, shared with the driver).
 //
 // Physics, in simulated seconds t from the SimClock:
-//   warm-up  w(t) = 1 − exp(−(t − t_on) / warmup_s) after OUTP ON; 0 while off
+//   warm-up  w(t) = 1 − exp(−(t − t_on) / warmup_s) after OUTP ON, exactly 1 from
+//            t_on + 20 warmup_s on (the lamp regulated at its set point: the deficit there,
+//            e^−20 = 2e-9, is far below the monitor's noise); 0 while off
 //   drift    d(t) = drift_amplitude · sin(2π t / drift_period_s + drift_phase)
 //   output   P(t) = nominal_output_w · (power / 100) · w(t) · (1 + d(t))
 //   monitor  I(t) = responsivity_a_per_w · monitor_fraction · P(t) · (1 + noise_rel · n),
-//            n a standard normal draw from a generator seeded with `seed`
-// The drive level scales the output linearly; the drift is a pure function of time, so runs
-// repeat exactly. The photodiode sees the lamp before the shutter, so the monitor reading
-// does not depend on the shutter. relative_output() is P(t) / nominal_output_w without
-// noise (0 when off); the simulated camera multiplies its irradiance by it when
-// shutter_open().
+//            n a standard normal, counter-based (counter_rng.h): a pure function of `seed`
+//            and the reading's key
+// The drive level scales the output linearly. The photodiode sees the lamp before the
+// shutter, so the monitor reading does not depend on the shutter. relative_output() is
+// P(t) / nominal_output_w without noise (0 when off); the simulated camera multiplies its
+// irradiance by it when shutter_open(). Warm-up and drift are functions of time by nature:
+// a comparison of two runs that must agree exactly needs drift_amplitude = 0 and a lamp that
+// is fully warm (docs/simulator.md, "Determinism").
+//
+// The reading's key: by default the number of readings taken since the device started; in
+// gonio-sim, NoiseKeys::next_monitor_reading() (noise_keys.h), which keys it on where the
+// gantry was sent and the frames taken since, so that readings repeat with the frames.
 //
 // Protocol: *IDN?, *RST (lamp off, shutter closed, power 100 %), OUTP ON|OFF|1|0, OUTP?,
 // SHUT OPEN|CLOSE, SHUT?, SOUR:POW <0..100>, SOUR:POW?, MEAS:MON?, SYST:ERR?; short and
@@ -23,9 +31,9 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <optional>
-#include <random>
 #include <span>
 #include <string>
 #include <string_view>
@@ -58,9 +66,17 @@ Result<LightSourcePhysics> parse_light_source_physics(
 
 class LightSourceDevice final : public LineDevice {
  public:
-  // The clock and the Pty behind `master_fd` must outlive the device.
+  // The key of the next monitor reading (it counts the reading). Called with the device's
+  // lock held, on its serving thread: it must not call back into the device.
+  using MonitorNoiseKey = std::function<std::uint64_t()>;
+  // The monitor's normal n is counter_rng::Stream(seed, key, kMonitorStream).normal() (the
+  // sensor's streams have pixel coordinates there, which never reach these top bits).
+  static constexpr std::uint64_t kMonitorStream = 0x4d4f'4e49'544f'5200ULL;  // "MONITOR"
+
+  // The clock and the Pty behind `master_fd` must outlive the device. Without `noise_key`,
+  // readings are keyed by their sequence number.
   LightSourceDevice(int master_fd, std::string port_name, const SimClock& clock,
-                    LightSourcePhysics physics);
+                    LightSourcePhysics physics, MonitorNoiseKey noise_key = {});
   ~LightSourceDevice() override;
 
   double relative_output() const;  // P(t) / nominal, 0 when off
@@ -86,8 +102,8 @@ class LightSourceDevice final : public LineDevice {
   bool shutter_open_ = false;
   double power_percent_ = 100;
   std::deque<drivers::scpi::ErrorEntry> errors_;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  MonitorNoiseKey noise_key_;
+  std::uint64_t readings_ = 0;  // the default key
 };
 
 }  // namespace gonio::sim

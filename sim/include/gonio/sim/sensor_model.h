@@ -23,12 +23,11 @@
 // 0 … 65535 range, so the 12-bit value is shifted up, MSB-aligned (DN << 4; the low 4 bits
 // are zero), as 12-bit cameras deliver Mono16.
 //
-// Randomness is counter-based: every draw is a hash of (seed, frame number, sensor pixel,
-// draw index) (SplitMix64's finaliser, S. Vigna), so a frame is a pure function of its
-// inputs, identical with any number of threads and for any ROI over the same pixels. Poisson
-// variates: inversion for μ < 10, Hörmann's PTRS transformed rejection above (W. Hörmann,
-// "The transformed rejection method for generating Poisson random variables", Insurance:
-// Mathematics and Economics 12, 1993); normals by Box–Muller.
+// Randomness is counter-based (counter_rng.h): every draw is a hash of (seed, frame key,
+// sensor pixel, draw index), so a frame is a pure function of its inputs, identical with
+// any number of threads and for any ROI over the same pixels. In gonio-sim the frame key is
+// NoiseKeys' (noise_keys.h): where the gantry was sent, the exposure and the frame's index
+// since the last move command, so that a target visited again gives the same frame.
 #pragma once
 
 #include <cstdint>
@@ -38,6 +37,7 @@
 
 #include "gonio/common/error.h"
 #include "gonio/sim/camera_scene.h"
+#include "gonio/sim/counter_rng.h"
 
 namespace gonio::sim {
 
@@ -104,8 +104,9 @@ class SensorModel {
   double prnu_factor(int sensor_x, int sensor_y) const;
 
   // Exposes the rate image (its ROI says which sensor pixels it covers; a binned pixel
-  // takes the fixed pattern and noise of its first sensor pixel). `threads` >= 1 does not
-  // change the result.
+  // takes the fixed pattern and noise of its first sensor pixel). `frame_number` keys the
+  // noise (any value but ~0, which keys the fixed pattern). `threads` >= 1 does not change
+  // the result.
   Result<Frame> expose(const RateImage& rates, const ExposureSettings& settings,
                        std::uint64_t frame_number, int threads = 1) const;
 
@@ -120,28 +121,5 @@ class SensorModel {
   SensorOptions options_;
   std::shared_ptr<const std::vector<float>> prnu_;  // width_px × height_px, row-major
 };
-
-// Counter-based random numbers, exposed for the tests of their statistics.
-namespace counter_rng {
-// The key of one (seed, frame, pixel) stream: nested SplitMix64 finalisers.
-std::uint64_t stream_key(std::uint64_t seed, std::uint64_t frame, std::uint64_t pixel);
-// The draw-th 64-bit output of that stream: SplitMix64 seeded with the key, so each draw
-// costs one finaliser.
-std::uint64_t hash(std::uint64_t seed, std::uint64_t frame, std::uint64_t pixel,
-                   std::uint64_t draw);
-// A stream of uniforms in (0, 1) and derived variates for one (seed, frame, pixel).
-class Stream {
- public:
-  Stream(std::uint64_t seed, std::uint64_t frame, std::uint64_t pixel)
-      : key_(stream_key(seed, frame, pixel)) {}
-  double uniform();
-  double normal();
-  std::int64_t poisson(double mean);
-
- private:
-  std::uint64_t key_;
-  std::uint64_t draw_ = 0;
-};
-}  // namespace counter_rng
 
 }  // namespace gonio::sim

@@ -8,7 +8,10 @@
 //   - the camera, when [camera] names a socket: a sim::CameraDevice (USB3 Vision over two
 //     local sockets, PREFIX.control and PREFIX.stream) whose frames are rendered by
 //     CameraScene and SensorModel at the axis models' true positions and the light source's
-//     state (lamp, shutter, relative output);
+//     state (lamp, shutter, relative output), with noise keyed by NoiseKeys on where the
+//     gantry was sent, the exposure and the frames since the last move command, so that a
+//     target visited again gives the same frames and monitor readings (docs/simulator.md,
+//     "Determinism");
 //   - a control socket (a local stream socket, one command line in, one reply line out) for
 //     fault injection and inspection at run time; see control() for the commands.
 //
@@ -23,7 +26,9 @@
 //
 // The [sim] table (all optional):
 //   time_scale = 1.0          simulated seconds per wall second (--time-scale overrides)
-//   seed = 1                  for every random process (monitor noise)
+//   seed = 1                  for every random process: the camera's fixed pattern and
+//                             noise, the monitor's noise (--seed overrides it; [sim.camera]
+//                             and [sim.light] may name their own)
 //   faults = ["bus rtu delay 5", ...]   control commands run once everything is up
 //   [sim.axis.NAME]           physics of one axis, in degrees: power_on_deg,
 //                             max_velocity_dps, max_accel_dps2, homing_velocity_dps,
