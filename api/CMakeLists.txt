@@ -9,5 +9,7 @@ gonio_add_library(api
     src/server.cc
     src/token.cc
     src/client.cc
+    src/client_sse.cc
+    src/client_wait.cc
   PUBLIC_DEPS gonio::common gonio::engine nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::HTTPLIB gonio::store gonio::brdf spdlog::spdlog fmt::fmt)

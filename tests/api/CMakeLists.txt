@@ -1,1 +1,15 @@
 # goniod's HTTP API and its client.
+
+# The client (api/client*.h, gonioctl): a fake goniod answering as docs/api.md says, shared
+# with tests/cli's gonioctl tests.
+add_library(client_fake_daemon STATIC client_fake_daemon.cc)
+target_include_directories(client_fake_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(client_fake_daemon PUBLIC gonio::testing PkgConfig::HTTPLIB
+                                                nlohmann_json::nlohmann_json GTest::gtest
+                                         PRIVATE gonio_build_flags)
+gonio_add_test(api_client_sse_test SOURCES client_sse_test.cc LABEL unit DEPS gonio::api)
+gonio_add_test(api_client_discovery_test SOURCES client_discovery_test.cc LABEL unit
+               DEPS gonio::api)
+gonio_add_test(api_client_wait_test SOURCES client_wait_test.cc LABEL unit DEPS gonio::api)
+gonio_add_test(api_client_http_test SOURCES client_http_test.cc LABEL unit
+               DEPS gonio::api client_fake_daemon)

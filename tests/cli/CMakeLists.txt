@@ -15,3 +15,10 @@ set_tests_properties(cli_gonio_camera_test PROPERTIES RUN_SERIAL TRUE)
 gonio_add_test(cli_gonioctl_check_test SOURCES gonioctl_check_test.cc LABEL unit
                DEPS gonio::common nlohmann_json::nlohmann_json)
 add_dependencies(cli_gonioctl_check_test gonioctl)
+# gonioctl's human output (cli/gonioctl/format.cc), without a daemon.
+gonio_add_test(cli_gonioctl_format_test SOURCES gonioctl_format_test.cc LABEL unit
+               DEPS gonioctl_format)
+# gonioctl as a process against a fake goniod (tests/api/client_fake_daemon.h) on loopback.
+gonio_add_test(cli_gonioctl_daemon_test SOURCES gonioctl_daemon_test.cc LABEL unit
+               DEPS client_fake_daemon nlohmann_json::nlohmann_json)
+add_dependencies(cli_gonioctl_daemon_test gonioctl)

@@ -1,18 +1,8 @@
-// gonioctl: the command-line client of goniod (REFERENCE.md §6). This version has the one
-// command that needs no daemon:
-//
-//   gonioctl check PLAN.toml [--config INSTRUMENT.toml] [--json]
-//
-// validates a sweep plan (docs/plan.md) against an instrument configuration (by default
-// examples/ref4-sim.toml, looked up in the current folder and then in gonio's data folder)
-// without moving anything, and prints the target count, the unreachable targets with the
-// reason and the estimated duration (the planner's, gonio/plan/planner.h). Exit 0 when the
-// plan is valid — unreachable targets are reported, not an error, unless none is reachable;
-// 1 with one line on stderr naming the key, the value and why otherwise; 2 for a malformed
-// command line.
+// gonioctl check (check.h): the planner's verdict on a plan, without a daemon.
+#include "check.h"
+
 #include <fmt/format.h>
 
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -27,6 +17,7 @@
 #define GONIO_DEFAULT_CONFIG "examples/ref4-sim.toml"
 #endif
 
+namespace gonio::gonioctl {
 namespace {
 
 using gonio::Result;
@@ -123,33 +114,17 @@ ordered_json to_json(const std::string& path, const Checked& c) {
   return j;
 }
 
-std::string default_config() {
+}  // namespace
+
+std::string default_check_config() {
   const std::string local = "examples/ref4-sim.toml";
   std::error_code ec;
   if (std::filesystem::exists(local, ec)) return local;
   return GONIO_DEFAULT_CONFIG;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"gonioctl: the command-line client of goniod"};
-  app.require_subcommand(1);
-  std::string plan_path, config_path;
-  bool json = false;
-  auto* check_cmd = app.add_subcommand("check", "validate a sweep plan without running it");
-  check_cmd->add_option("plan", plan_path, "the plan file (TOML, docs/plan.md)")->required();
-  check_cmd->add_option("--config", config_path,
-                        "instrument configuration (default examples/ref4-sim.toml)");
-  check_cmd->add_flag("--json", json, "print the result as JSON");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
-  if (config_path.empty()) config_path = default_config();
-  auto checked = check(plan_path, config_path);
+int run_check(const std::string& plan_path, const std::string& config_path, bool json) {
+  auto checked = check(plan_path, config_path.empty() ? default_check_config() : config_path);
   if (!checked) {
     std::fprintf(stderr, "gonioctl: %s\n", checked.error().message.c_str());
     return 1;
@@ -160,3 +135,5 @@ int main(int argc, char** argv) {
     print_text(plan_path, *checked);
   return 0;
 }
+
+}  // namespace gonio::gonioctl
