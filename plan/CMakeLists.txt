@@ -1,8 +1,10 @@
 # gonio::plan: sweep plans (the plan file, docs/plan.md), the targets they mean (grids,
 # Rusinkiewicz grids, lists, with the isotropy and reciprocity reductions) and the planner
 # (reachability through the kinematics, the visiting order under the gantry's move model,
-# the lower bound and the duration estimate).
+# the lower bound and the duration estimate) and the adaptive strategy (pilot, microfacet
+# estimate, the choice of the remaining targets).
 gonio_add_library(plan
   SOURCES src/plan_file.cc src/targets.cc src/planner.cc src/path_order.cc
+          src/adaptive_pilot.cc src/adaptive_estimate.cc src/adaptive_choose.cc
   PUBLIC_DEPS gonio::common gonio::kinematics gonio::motion gonio::instrument gonio::calibration
-  PRIVATE_DEPS gonio::brdf)
+              gonio::brdf)

@@ -10,6 +10,7 @@ gonio_add_library(store
     src/store_commit.cc
     src/store_open.cc
     src/store_queries.cc
+    src/store_targets.cc
   PUBLIC_DEPS gonio::common gonio::brdf
   PRIVATE_DEPS PkgConfig::SQLITE3 OpenCV::core OpenCV::imgcodecs nlohmann_json::nlohmann_json
                spdlog::spdlog)

@@ -190,22 +190,83 @@ Result<void> parse_rusinkiewicz(const TomlTable& t, bool isotropic, Rusinkiewicz
   return {};
 }
 
+// An optional range: absent keeps `fallback`.
+Result<Range> read_range_or(const TomlTable& t, std::string_view key, Bounds bounds,
+                            Range fallback) {
+  if (!t.contains(key)) return fallback;
+  return read_range(t, key, bounds);
+}
+
+Result<void> parse_adaptive(const TomlTable& t, bool isotropic, AdaptiveSpec& a) {
+  GONIO_TRY(
+      t.expect_only({"targets", "retro_theta", "retro_phi", "retro_margin", "specular_theta_i",
+                     "specular_theta_o", "negligible", "spread", "seed"}));
+  if (!t.contains("targets"))
+    return make_error(ErrorCode::kInvalidArgument,
+                      "{}: required: the number of targets to measure, the pilot included",
+                      t.where("targets"));
+  auto budget = t.integer_in("targets", 0, 2, 1'000'000);
+  if (!budget) return make_error(budget.error());
+  a.targets = static_cast<std::size_t>(*budget);
+  // The near-retro scan cannot start above the grazing limit anyway; 89.99 keeps θ_h + half
+  // the separation a direction, not the horizon.
+  auto rt = read_range_or(t, "retro_theta", Bounds{0, 89.99}, a.retro_theta);
+  if (!rt) return make_error(rt.error());
+  a.retro_theta = *rt;
+  if (isotropic) {
+    GONIO_TRY(refuse_key(t, "retro_phi",
+                         "is for an anisotropic sample: for an isotropic one the azimuth of the "
+                         "near-retro scan does not matter (it is 0)"));
+    a.retro_phi = Range{0, 0, 1};
+  } else {
+    auto rp = read_range_or(t, "retro_phi", kPhi, Range{0, 135, 45});
+    if (!rp) return make_error(rp.error());
+    a.retro_phi = *rp;
+  }
+  auto margin = t.number_in("retro_margin", a.retro_margin_deg, 0, 30);
+  if (!margin) return make_error(margin.error());
+  a.retro_margin_deg = *margin;
+  auto si = read_range_or(t, "specular_theta_i", Bounds{0, 89.99}, a.specular_theta_i);
+  if (!si) return make_error(si.error());
+  a.specular_theta_i = *si;
+  auto so = read_range_or(t, "specular_theta_o", Bounds{-89.99, 89.99}, a.specular_theta_o);
+  if (!so) return make_error(so.error());
+  a.specular_theta_o = *so;
+  auto negligible = t.number_in("negligible", a.negligible, 0, 0.5);
+  if (!negligible) return make_error(negligible.error());
+  a.negligible = *negligible;
+  auto spread = t.number_in("spread", a.spread, 0, 1);
+  if (!spread) return make_error(spread.error());
+  a.spread = *spread;
+  auto seed = t.integer_in("seed", 1, 0, std::numeric_limits<std::int64_t>::max());
+  if (!seed) return make_error(seed.error());
+  a.seed = static_cast<std::uint64_t>(*seed);
+  const std::size_t retro = a.retro_theta.count() * a.retro_phi.count();
+  const std::size_t specular = a.specular_theta_i.count() * a.specular_theta_o.count();
+  if (retro < 2)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "{}: {} near-retro target: the estimate of the distribution needs at "
+                      "least 2",
+                      t.where("retro_theta"), retro);
+  if (a.targets <= retro + specular)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "{} = {}: must be more than the pilot's {} targets ({} near "
+                      "retro-reflection, {} in the specular plane)",
+                      t.where("targets"), a.targets, retro + specular, retro, specular);
+  return {};
+}
+
 Result<void> parse_targets(const TomlTable& doc, Plan& plan) {
   auto t = doc.table("targets");
   if (!t) return make_error(t.error());
   GONIO_TRY(t->expect_only({"strategy", "grid", "rusinkiewicz", "list", "adaptive"}));
   auto strategy = t->string("strategy");
   if (!strategy) return make_error(strategy.error());
-  if (*strategy == "adaptive")
-    return make_error(ErrorCode::kInvalidArgument,
-                      "{} = \"adaptive\": not available yet (the pilot scan and the sampling "
-                      "where the BRDF is not negligible come later); use \"grid\", "
-                      "\"rusinkiewicz\" or \"list\"",
-                      t->where("strategy"));
-  const std::string_view names[] = {"grid", "rusinkiewicz", "list"};
-  const Strategy kinds[] = {Strategy::kGrid, Strategy::kRusinkiewicz, Strategy::kList};
+  const std::string_view names[] = {"grid", "rusinkiewicz", "list", "adaptive"};
+  const Strategy kinds[] = {Strategy::kGrid, Strategy::kRusinkiewicz, Strategy::kList,
+                            Strategy::kAdaptive};
   bool known = false;
-  for (std::size_t k = 0; k < 3; ++k) {
+  for (std::size_t k = 0; k < 4; ++k) {
     if (*strategy == names[k]) {
       plan.strategy = kinds[k];
       known = true;
@@ -213,11 +274,10 @@ Result<void> parse_targets(const TomlTable& doc, Plan& plan) {
   }
   if (!known)
     return make_error(ErrorCode::kInvalidArgument,
-                      "{} = \"{}\": unknown strategy (grid, rusinkiewicz, list; adaptive is not "
-                      "available yet)",
+                      "{} = \"{}\": unknown strategy (grid, rusinkiewicz, list, adaptive)",
                       t->where("strategy"), *strategy);
   // Exactly the table of the chosen strategy.
-  for (std::string_view other : {"grid", "rusinkiewicz", "list", "adaptive"}) {
+  for (std::string_view other : names) {
     if (other != *strategy && t->contains(other))
       return make_error(ErrorCode::kInvalidArgument,
                         "{}: a [targets.{}] table with strategy = \"{}\": remove it or change "
@@ -241,6 +301,8 @@ Result<void> parse_targets(const TomlTable& doc, Plan& plan) {
       plan.list.file = p.lexically_normal().string();
       return {};
     }
+    case Strategy::kAdaptive:
+      return parse_adaptive(*spec, iso, plan.adaptive);
   }
   return {};
 }
@@ -331,6 +393,11 @@ std::vector<double> Range::values() const {
   return out;
 }
 
+std::size_t AdaptiveSpec::nominal_pilot() const {
+  return retro_theta.count() * retro_phi.count() +
+         specular_theta_i.count() * specular_theta_o.count();
+}
+
 std::string_view to_string(Strategy strategy) {
   switch (strategy) {
     case Strategy::kGrid:
@@ -339,6 +406,8 @@ std::string_view to_string(Strategy strategy) {
       return "rusinkiewicz";
     case Strategy::kList:
       return "list";
+    case Strategy::kAdaptive:
+      return "adaptive";
   }
   return "unknown";
 }

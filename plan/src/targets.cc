@@ -10,7 +10,9 @@
 
 #include "gonio/brdf/half_difference.h"
 #include "gonio/brdf/sample_file.h"
+#include "gonio/kinematics/ref4_geometry.h"
 #include "gonio/kinematics/vec3.h"
+#include "gonio/plan/adaptive.h"
 
 namespace gonio::plan {
 namespace {
@@ -202,6 +204,12 @@ Result<TargetSet> make_targets(const Plan& plan, const kinematics::Geometry* geo
       return rusinkiewicz_targets(plan, geometry);
     case Strategy::kList:
       return list_targets(plan);
+    case Strategy::kAdaptive: {
+      // The pilot: the targets known before the run (adaptive.h); without a geometry, the
+      // reference instrument's.
+      if (geometry != nullptr) return adaptive_pilot_set(plan, *geometry);
+      return adaptive_pilot_set(plan, kinematics::Ref4Geometry());
+    }
   }
   return make_error(ErrorCode::kInternal, "unknown strategy");
 }

@@ -108,8 +108,16 @@ CREATE TABLE events (
 CREATE INDEX events_by_run ON events(run);
 )sql";
 
-constexpr std::array<Migration, 1> kMigrations = {{
+// Version 2: targets remember which batch added them (0: create_run; 1, 2, …: add_targets),
+// so that an adaptive run's chosen targets are told from its pilot (docs/store.md). Existing
+// targets are batch 0.
+constexpr std::string_view kV2 = R"sql(
+ALTER TABLE targets ADD COLUMN batch INTEGER NOT NULL DEFAULT 0 CHECK (batch >= 0);
+)sql";
+
+constexpr std::array<Migration, 2> kMigrations = {{
     {1, "runs, targets, frames, samples, calibrations, events", kV1},
+    {2, "targets.batch", kV2},
 }};
 static_assert(kMigrations.size() == kSchemaVersion, "one migration per schema version");
 

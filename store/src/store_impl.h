@@ -54,6 +54,9 @@ struct Store::Impl {
   static std::string run_folder(std::int64_t run);
 };
 
+// A target of create_run or add_targets: finite angles, θ in [0, 90]; the error names it by k.
+Result<void> check_target(const TargetSpec& t, std::size_t k);
+
 // The one path for commit_target and mark_failed: `error` empty for a success.
 Result<void> store_target(Store::Impl& s, std::int64_t run, int target, const std::string& started,
                           const std::vector<FrameInput>& frames,

@@ -25,20 +25,6 @@ Result<std::string> new_uuid() {
   return s;
 }
 
-Result<void> check_target(const TargetSpec& t, std::size_t k) {
-  const double v[] = {t.theta_i_deg,     t.phi_i_deg,         t.theta_o_deg,
-                      t.phi_o_deg,       t.joints.light_deg,  t.joints.detector_deg,
-                      t.joints.tilt_deg, t.joints.azimuth_deg};
-  for (const double x : v)
-    if (!std::isfinite(x))
-      return make_error(ErrorCode::kInvalidArgument, "target {}: an angle is not finite", k);
-  for (const double theta : {t.theta_i_deg, t.theta_o_deg})
-    if (theta < 0 || theta > 90)
-      return make_error(ErrorCode::kInvalidArgument, "target {}: theta = {}: must be in [0, 90]", k,
-                        theta);
-  return {};
-}
-
 constexpr std::string_view kRunColumns =
     "SELECT r.id, r.uuid, r.state, r.plan, r.plan_sha256, r.calibration_id, r.provenance, "
     "r.software_version, r.reject_mask, r.created_utc, r.started_utc, r.finished_utc, "
@@ -84,6 +70,20 @@ Result<std::vector<T>> read_all(sql::Statement& st, Read read) {
 }
 
 }  // namespace
+
+Result<void> check_target(const TargetSpec& t, std::size_t k) {
+  const double v[] = {t.theta_i_deg,     t.phi_i_deg,         t.theta_o_deg,
+                      t.phi_o_deg,       t.joints.light_deg,  t.joints.detector_deg,
+                      t.joints.tilt_deg, t.joints.azimuth_deg};
+  for (const double x : v)
+    if (!std::isfinite(x))
+      return make_error(ErrorCode::kInvalidArgument, "target {}: an angle is not finite", k);
+  for (const double theta : {t.theta_i_deg, t.theta_o_deg})
+    if (theta < 0 || theta > 90)
+      return make_error(ErrorCode::kInvalidArgument, "target {}: theta = {}: must be in [0, 90]", k,
+                        theta);
+  return {};
+}
 
 Result<void> Store::add_calibration(const std::string& id, const std::string& json) {
   GONIO_TRY(impl_->require_writer("add_calibration"));

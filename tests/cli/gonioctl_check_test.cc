@@ -89,7 +89,7 @@ phi_d = 0
   gonio::testing::write_file(path, kSample + "[targets]\nstrategy = \"adaptive\"\n");
   r = run_command({program_path("gonioctl"), "check", path, "--config", config(), "--json"});
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.out.find(path + ":8: targets.strategy = \"adaptive\": not available yet"),
+  EXPECT_NE(r.out.find(path + ":7: targets.adaptive: required table is missing"),
             std::string::npos)
       << r.out;
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << r.out;

@@ -70,5 +70,17 @@ TEST(ExamplePlans, List) {
   EXPECT_EQ(c.summary.order.size(), 74u);
 }
 
+TEST(ExamplePlans, GlossyAdaptive) {
+  // make_targets gives the pilot; the rest of the budget is chosen during the run.
+  const Checked c = check("glossy-adaptive.toml");
+  EXPECT_EQ(c.plan.strategy, Strategy::kAdaptive);
+  EXPECT_EQ(c.plan.adaptive.targets, 153u);
+  EXPECT_EQ(c.targets.targets.size(), 32u);  // 16 near retro-reflection, 16 specular plane
+  EXPECT_TRUE(c.summary.unreachable.empty());
+  EXPECT_EQ(c.summary.order.size(), 32u);
+  EXPECT_NE(c.targets.description.find("121 more of the budget of 153"), std::string::npos)
+      << c.targets.description;
+}
+
 }  // namespace
 }  // namespace gonio::plan

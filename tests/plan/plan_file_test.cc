@@ -140,7 +140,7 @@ TEST(PlanFile, EveryKeyIsRefusedWithItsLineValueAndWhy) {
       // [targets]
       {"strategy = \"grid\"", "", "targets.strategy: required string is missing"},
       {"strategy = \"grid\"", "strategy = \"adaptive\"",
-       "plan.toml:10: targets.strategy = \"adaptive\": not available yet"},
+       "plan.toml:11: targets.grid: a [targets.grid] table with strategy = \"adaptive\""},
       {"strategy = \"grid\"", "strategy = \"spiral\"",
        "targets.strategy = \"spiral\": unknown strategy"},
       {"strategy = \"grid\"", "strategy = \"list\"",
@@ -246,14 +246,15 @@ TEST(PlanFile, MissingTablesAndStrategyTables) {
   ASSERT_FALSE(no_grid.has_value());
   EXPECT_NE(no_grid.error().message.find("targets.grid: required table is missing"),
             std::string::npos);
-  // An adaptive table is refused with the strategy's own message too.
+  // An unknown key of the adaptive table is named with its line.
   auto adaptive = parse_plan_string(
-      sample + "[targets]\nstrategy = \"adaptive\"\n[targets.adaptive]\npilot_step = 10\n",
+      sample +
+          "[targets]\nstrategy = \"adaptive\"\n[targets.adaptive]\ntargets = 100\n"
+          "pilot_step = 10\n",
       "p.toml");
   ASSERT_FALSE(adaptive.has_value());
-  EXPECT_NE(
-      adaptive.error().message.find("p.toml:7: targets.strategy = \"adaptive\": not available yet"),
-      std::string::npos)
+  EXPECT_NE(adaptive.error().message.find("p.toml:10: targets.adaptive.pilot_step: unknown key"),
+            std::string::npos)
       << adaptive.error().message;
   // Rusinkiewicz: φ_h is for anisotropic samples; θ_h is required.
   auto phi_h =
@@ -307,6 +308,128 @@ TEST(PlanFile, RangeValuesIncludeTheStop) {
   ASSERT_EQ((Range{0, 1, 0.3}).count(), 4u);
   EXPECT_NEAR((Range{0, 1, 0.3}).values().back(), 0.9, 1e-15);
   EXPECT_EQ((Range{5, 5, 1}).count(), 1u);
+}
+
+// ---- [targets.adaptive] ----------------------------------------------------------------
+
+const std::string kAdaptive = R"(format_version = 1
+[sample]
+id = "glossy-1"
+operator = "A. Person"
+x_axis = "along the notch"
+isotropic = true
+[targets]
+strategy = "adaptive"
+[targets.adaptive]
+targets = 150
+retro_theta = { start = 0, stop = 70, step = 10 }
+retro_margin = 1.0
+specular_theta_i = { start = 20, stop = 50, step = 30 }
+specular_theta_o = { start = -60, stop = 60, step = 15 }
+negligible = 1e-4
+spread = 0.3
+seed = 42
+)";
+
+std::string adaptive_with(const std::string& from, const std::string& to) {
+  std::string text = kAdaptive;
+  const auto at = text.find(from + "\n");
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at == std::string::npos) return text;
+  text.replace(at, from.size() + 1, to.empty() ? "" : to + "\n");
+  return text;
+}
+
+TEST(PlanFile, AdaptiveReadsEveryKey) {
+  auto plan = parse_plan_string(kAdaptive, "a.toml");
+  ASSERT_TRUE(plan.has_value()) << plan.error().message;
+  EXPECT_EQ(plan->strategy, Strategy::kAdaptive);
+  EXPECT_EQ(to_string(plan->strategy), "adaptive");
+  const AdaptiveSpec& a = plan->adaptive;
+  EXPECT_EQ(a.targets, 150u);
+  EXPECT_EQ(a.retro_theta.values(), (std::vector<double>{0, 10, 20, 30, 40, 50, 60, 70}));
+  EXPECT_EQ(a.retro_phi.values(), std::vector<double>{0});  // isotropic
+  EXPECT_DOUBLE_EQ(a.retro_margin_deg, 1.0);
+  EXPECT_EQ(a.specular_theta_i.values(), (std::vector<double>{20, 50}));
+  EXPECT_EQ(a.specular_theta_o.count(), 9u);
+  EXPECT_DOUBLE_EQ(a.specular_theta_o.start, -60);
+  EXPECT_DOUBLE_EQ(a.negligible, 1e-4);
+  EXPECT_DOUBLE_EQ(a.spread, 0.3);
+  EXPECT_EQ(a.seed, 42u);
+  EXPECT_EQ(a.nominal_pilot(), 8u + 2u * 9u);
+}
+
+TEST(PlanFile, AdaptiveDefaults) {
+  const std::string text = R"([sample]
+id = "s"
+operator = "o"
+x_axis = "x"
+isotropic = false
+[targets]
+strategy = "adaptive"
+[targets.adaptive]
+targets = 500
+)";
+  auto plan = parse_plan_string(text, "p.toml");
+  ASSERT_TRUE(plan.has_value()) << plan.error().message;
+  const AdaptiveSpec& a = plan->adaptive;
+  EXPECT_EQ(a.targets, 500u);
+  EXPECT_EQ(a.retro_theta.values().front(), 0);
+  EXPECT_EQ(a.retro_theta.values().back(), 75);
+  EXPECT_EQ(a.retro_theta.count(), 16u);
+  // Anisotropic: the near-retro scan in four planes by default.
+  EXPECT_EQ(a.retro_phi.values(), (std::vector<double>{0, 45, 90, 135}));
+  EXPECT_DOUBLE_EQ(a.retro_margin_deg, 0.5);
+  EXPECT_EQ(a.specular_theta_i.values(), std::vector<double>{30});
+  EXPECT_EQ(a.specular_theta_o.count(), 17u);
+  EXPECT_DOUBLE_EQ(a.negligible, 1e-3);
+  EXPECT_DOUBLE_EQ(a.spread, 0.2);
+  EXPECT_EQ(a.seed, 1u);
+  EXPECT_EQ(a.nominal_pilot(), 16u * 4u + 17u);
+}
+
+TEST(PlanFile, AdaptiveKeysAreRefusedWithTheirLineValueAndWhy) {
+  const std::vector<Refusal> cases = {
+      {"targets = 150", "", "a.toml:9: targets.adaptive.targets: required"},
+      {"targets = 150", "targets = 1", "a.toml:10: targets.adaptive.targets = 1: must be in [2, "},
+      {"targets = 150", "targets = 2.5", "targets.adaptive.targets = 2.5: must be an integer"},
+      {"targets = 150", "targets = 26",
+       "a.toml:10: targets.adaptive.targets = 26: must be more than the pilot's 26 targets (8 "
+       "near retro-reflection, 18 in the specular plane)"},
+      {"retro_theta = { start = 0, stop = 70, step = 10 }",
+       "retro_theta = { start = 0, stop = 95, step = 10 }",
+       "a.toml:11: targets.adaptive.retro_theta.stop = 95: must be in [0, 89.99]"},
+      {"retro_theta = { start = 0, stop = 70, step = 10 }", "retro_theta = 30",
+       "a.toml:11: targets.adaptive.retro_theta: 1 near-retro target: the estimate of the "
+       "distribution needs at least 2"},
+      {"retro_theta = { start = 0, stop = 70, step = 10 }",
+       "retro_theta = { start = 0, stop = 70, step = 0 }",
+       "targets.adaptive.retro_theta.step = 0: must be > 0"},
+      {"retro_margin = 1.0", "retro_margin = -1",
+       "a.toml:12: targets.adaptive.retro_margin = -1: must be in [0, 30]"},
+      {"retro_margin = 1.0", "retro_phi = 45",
+       "targets.adaptive.retro_phi: is for an anisotropic sample"},
+      {"specular_theta_i = { start = 20, stop = 50, step = 30 }", "specular_theta_i = -5",
+       "targets.adaptive.specular_theta_i = -5: must be in [0, 89.99]"},
+      {"specular_theta_o = { start = -60, stop = 60, step = 15 }",
+       "specular_theta_o = { start = -95, stop = 60, step = 15 }",
+       "targets.adaptive.specular_theta_o.start = -95: must be in [-89.99, 89.99]"},
+      {"negligible = 1e-4", "negligible = 0.7",
+       "a.toml:15: targets.adaptive.negligible = 0.7: must be in [0, 0.5]"},
+      {"spread = 0.3", "spread = 1.5", "targets.adaptive.spread = 1.5: must be in [0, 1]"},
+      {"seed = 42", "seed = -1", "targets.adaptive.seed = -1: must be in [0, "},
+      {"seed = 42", "seed = \"abc\"", "targets.adaptive.seed = \"abc\": must be an integer"},
+      {"seed = 42", "step = 3", "targets.adaptive.step: unknown key"},
+      {"strategy = \"adaptive\"", "strategy = \"grid\"",
+       "targets.adaptive: a [targets.adaptive] table with strategy = \"grid\""},
+  };
+  for (const Refusal& c : cases) {
+    auto plan = parse_plan_string(adaptive_with(c.from, c.to), "a.toml");
+    ASSERT_FALSE(plan.has_value()) << c.to;
+    EXPECT_EQ(plan.error().code, ErrorCode::kInvalidArgument);
+    EXPECT_NE(plan.error().message.find(c.expected), std::string::npos)
+        << "edit: " << c.to << "\nexpected: " << c.expected << "\ngot: " << plan.error().message;
+  }
 }
 
 }  // namespace

@@ -67,7 +67,9 @@ TEST(StoreSchema, AnEmptyFileAndAnEmptyDatabaseAreMigrated) {
     ASSERT_TRUE(run) << run.error().message;
     EXPECT_EQ(s->run(*run)->targets, 3);
     s = tl::unexpected(Error{});  // closes it
-    EXPECT_EQ(sqlite_query(dir.file(name), "PRAGMA user_version"), "1\n") << name;
+    EXPECT_EQ(sqlite_query(dir.file(name), "PRAGMA user_version"),
+              std::to_string(kSchemaVersion) + "\n")
+        << name;
   }
 }
 
@@ -94,7 +96,7 @@ TEST(StoreSchema, ANewerSchemaIsRefusedAndTheFileIsUnchanged) {
     EXPECT_EQ(s.error().code, ErrorCode::kRefused);
     EXPECT_THAT(s.error().message, HasSubstr(path));
     EXPECT_THAT(s.error().message, HasSubstr("store schema version 7"));
-    EXPECT_THAT(s.error().message, HasSubstr("reads up to 1"));
+    EXPECT_THAT(s.error().message, HasSubstr("reads up to " + std::to_string(kSchemaVersion)));
     EXPECT_THAT(s.error().message, HasSubstr("nothing was written"));
   }
   EXPECT_EQ(read_file(path), before);

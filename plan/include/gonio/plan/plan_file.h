@@ -2,16 +2,17 @@
 // the file: every key, its type, default, unit and an example).
 //
 // A plan file is TOML with the tables [sample] (provenance), [targets] (one strategy:
-// grid, rusinkiewicz or list) and [capture] (HDR bracket, repeats, references). It is
-// validated as a whole before anything moves: every error names the file, the line, the
-// key, the value and why, e.g.
+// grid, rusinkiewicz, list or adaptive) and [capture] (HDR bracket, repeats, references).
+// It is validated as a whole before anything moves: every error names the file, the line,
+// the key, the value and why, e.g.
 //   plans/iso.toml:12: targets.grid.theta_i.step = -5: must be > 0
 // and an unknown key is an error, so a typo is never a silent default. The adaptive
-// strategy (pilot scan, then samples where the BRDF is not negligible) is not available
-// yet: a plan asking for it is refused, naming the key.
+// strategy (a pilot scan, then targets where the BRDF is not negligible) is described by
+// AdaptiveSpec here and carried out by adaptive.h.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -44,7 +45,7 @@ struct SampleInfo {
   bool isotropic = false;  // declared by the operator; enables the isotropy reduction
 };
 
-enum class Strategy { kGrid, kRusinkiewicz, kList };
+enum class Strategy { kGrid, kRusinkiewicz, kList, kAdaptive };
 std::string_view to_string(Strategy strategy);
 
 // A regular grid of direction pairs. Isotropic sample: θ_i × θ_o × Δφ (Δφ = φ_o − φ_i),
@@ -71,6 +72,31 @@ struct ListSpec {
   std::string file;
 };
 
+// The adaptive strategy (adaptive.h, docs/plan.md): a pilot scan near retro-reflection and
+// through the specular peak, an estimate of the material's microfacet distribution from
+// it, then the rest of the budget placed where the estimated BRDF is not negligible.
+// Angles in degrees, in the sample's frame.
+struct AdaptiveSpec {
+  std::size_t targets = 0;  // the whole budget, the pilot included (required)
+  // θ_h of the near-retro-reflection scan: ω_i and ω_o in one plane through the normal,
+  // either side of the half vector, as close together as the arms allow plus retro_margin.
+  Range retro_theta{0, 75, 5};
+  // Azimuths of that plane: anisotropic samples only (the file's default 0, 45, 90, 135°);
+  // 0 for an isotropic one.
+  Range retro_phi{0, 0, 1};
+  double retro_margin_deg = 0.5;        // beyond the smallest separation the geometry allows
+  Range specular_theta_i{30, 30, 1};    // θ_i of the specular-plane scan
+  Range specular_theta_o{-80, 80, 10};  // its signed θ_o: > 0 on the specular side
+  // No chosen target where f̂ cos θ_i cos θ_o is below this fraction of its peak.
+  double negligible = 1e-3;
+  double spread = 0.2;     // fraction of the chosen targets spread evenly, not by importance
+  std::uint64_t seed = 1;  // of the sampler: the same seed, the same targets
+
+  // The pilot's size before reachability: |retro_theta| × |retro_phi| +
+  // |specular_theta_i| × |specular_theta_o|.
+  std::size_t nominal_pilot() const;
+};
+
 struct CaptureSettings {
   calibration::BracketOptions hdr;  // [capture.hdr]
   int repeats = 1;                  // HDR captures per target, averaged
@@ -90,6 +116,7 @@ struct Plan {
   GridSpec grid;
   RusinkiewiczSpec rusinkiewicz;
   ListSpec list;
+  AdaptiveSpec adaptive;
   CaptureSettings capture;
 };
 

@@ -25,7 +25,8 @@
 // Isotropy reduces only what the grid itself repeats; a Δφ range of 0…180° states a further
 // assumption (bilateral symmetry, f(Δφ) = f(−Δφ)) that the plan's author makes, not gonio.
 // Rusinkiewicz points whose ω_i or ω_o lies below the horizon (θ > 90°) are not physical and
-// are dropped (counted in below_horizon). Lists are taken as they are: no reductions.
+// are dropped (counted in below_horizon). Lists are taken as they are: no reductions. An
+// adaptive plan's targets are its pilot (adaptive.h); the rest are chosen during the run.
 #pragma once
 
 #include <cstddef>

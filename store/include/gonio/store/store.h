@@ -20,14 +20,16 @@
 //
 // Threads and processes: a Store is used from one thread at a time (it has no lock of its
 // own); one writing Store per file at a time, enforced with an exclusive flock() on
-// "<store file>.lock" (a second writer gets kRefused, whatever frames folder it names). Readers (StoreOptions::read_only, e.g.
-// gonio-fit) may open it while a writer works; they see committed targets only.
+// "<store file>.lock" (a second writer gets kRefused, whatever frames folder it names). Readers
+// (StoreOptions::read_only, e.g. gonio-fit) may open it while a writer works; they see committed
+// targets only.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,7 +42,7 @@ namespace gonio::store {
 
 // The schema this gonio writes (PRAGMA user_version) and the format version in the frame
 // files it writes (a PNG tEXt chunk "gonio").
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 inline constexpr int kFrameFormatVersion = 1;
 std::string_view software_version();  // the project version, "0.1.0"
 
@@ -100,6 +102,16 @@ struct RunSamples {
   std::size_t rejected = 0;  // left out for their flags
 };
 
+// Targets added to a run together: batch 0 by create_run, then 1, 2, … by each add_targets.
+// An adaptive run (docs/plan.md) has its pilot in batch 0 and the targets chosen from the
+// pilot's samples in batch 1, so target_batches() tells a resumed engine whether the choice
+// is stored already.
+struct TargetBatch {
+  int batch = 0;
+  int first = 0;  // index of its first target; the batch's indices are contiguous
+  int count = 0;
+};
+
 class Store {
  public:
   // Opens the store at `path`, creating it (and its frames folder) when absent. A writer
@@ -134,6 +146,17 @@ class Store {
   // unless retention is none).
   Result<void> mark_failed(std::int64_t run, int target, const std::string& error,
                            const std::vector<FrameInput>& frames = {});
+  // Appends targets to a created, running or paused run, pending, their indices continuing
+  // after the run's last, as the next batch, in one transaction with an event "targets"
+  // (a crash leaves all of them or none). Refused (kInvalidArgument) for a finished or
+  // aborted run, an empty list or a bad target (as create_run), and, when `as_batch` is
+  // given, unless they would become that batch — so that repeating a call whose commit
+  // succeeded cannot append them twice. docs/store.md, "Adaptive runs", has the engine's
+  // crash/resume contract.
+  Result<void> add_targets(std::int64_t run, std::span<const TargetSpec> targets,
+                           std::optional<int> as_batch = {});
+  // The run's batches, in order (at least batch 0, from create_run).
+  Result<std::vector<TargetBatch>> target_batches(std::int64_t run);
   // The lowest-index pending target, nullopt when none is left.
   Result<std::optional<int>> first_uncommitted(std::int64_t run);
 
