@@ -6,6 +6,14 @@ gonio_add_library(engine
     src/control.cc
     src/engine.cc
     src/events.cc
+    src/jobs.cc
+    src/measure_target.cc
+    src/nominal_sensor.cc
+    src/run_context.cc
+    src/structured_log.cc
+    src/submit.cc
+    src/suspenders.cc
+    src/worker.cc
   PUBLIC_DEPS gonio::common gonio::kinematics gonio::plan gonio::store gonio::calibration
               gonio::instrument nlohmann_json::nlohmann_json
-  PRIVATE_DEPS spdlog::spdlog fmt::fmt)
+  PRIVATE_DEPS spdlog::spdlog fmt::fmt OpenCV::core OpenCV::imgcodecs Threads::Threads)

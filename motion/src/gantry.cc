@@ -77,8 +77,13 @@ Result<void> Gantry::run(const std::vector<std::size_t>& which, const kinematics
   auto stopped = [&] {
     return make_error(ErrorCode::kStopped, "gantry: emergency stop during the move");
   };
+  auto stopped_on_request = [&] {
+    stop_started(std::nullopt, false);
+    return make_error(ErrorCode::kStopped, "gantry: stopped on request during the move");
+  };
   for (std::size_t i : which) {
     if (estopped_) return stopped();
+    if (stop_requested_) return stopped_on_request();
     auto begun = axes_[i]->begin_move(goal[i]);
     if (!begun) {
       stop_started(std::nullopt, false);
@@ -91,6 +96,7 @@ Result<void> Gantry::run(const std::vector<std::size_t>& which, const kinematics
                          std::count(which.begin(), which.end(), kDetector) > 0;
   for (;;) {
     if (estopped_) return stopped();
+    if (stop_requested_) return stopped_on_request();
     axes_[which.front()]->wait_poll();
     bool all_done = true;
     for (std::size_t i : started) {
@@ -132,6 +138,8 @@ Result<void> Gantry::run(const std::vector<std::size_t>& which, const kinematics
 Result<GantryMoveReport> Gantry::move_to(const kinematics::Joints& target) {
   if (estopped_)
     return make_error(ErrorCode::kStopped, "gantry: emergency stop is active; clear it first");
+  if (stop_requested_)
+    return make_error(ErrorCode::kStopped, "gantry: a stop was requested; clear it first");
   GONIO_TRY(geometry_.check_joints(target));
   auto from = position();
   if (!from) return make_error(from.error());

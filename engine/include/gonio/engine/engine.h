@@ -21,9 +21,12 @@
 #include <string>
 
 #include "gonio/calibration/capture.h"
+#include "gonio/calibration/hdr.h"
 #include "gonio/calibration/pipeline.h"
+#include "gonio/calibration/procedure.h"
 #include "gonio/common/error.h"
 #include "gonio/engine/control.h"
+#include "gonio/engine/nominal_sensor.h"
 #include "gonio/instrument/instrument_config.h"
 #include "gonio/store/store.h"
 
@@ -34,8 +37,8 @@ struct SuspenderOptions {
   bool lamp_off = true;  // the light source reports its lamp off
   // The monitor photodiode's band, amperes; unset: not watched.
   std::optional<double> monitor_min_a, monitor_max_a;
-  bool axis_fault = true;  // an axis reports a fault (else the run faults at once)
-  bool auto_resume = true;  // resume by itself once the condition has cleared
+  bool axis_fault = true;               // an axis reports a fault (else the run faults at once)
+  bool auto_resume = true;              // resume by itself once the condition has cleared
   std::chrono::milliseconds poll{500};  // how often a suspended run rechecks, wall time
 };
 
@@ -57,6 +60,17 @@ struct EngineOptions {
   int target_attempts = 3;
   bool resume_on_start = true;  // resume a run that was running when the daemon stopped
   bool home_on_start = true;    // home the gantry when the engine starts (else on first need)
+
+  // Added with the engine (docs/daemon.md):
+  // Uncalibrated runs: the camera's sensor by its nominal figures, for the bracket planner
+  // and the merge (nominal_sensor.h).
+  NominalSensor nominal_sensor;
+  calibration::MergeOptions merge;  // how each bracket is merged (hdr.h)
+  int roi_margin_px = 16;           // read the camera this far around the sample's pixels
+  bool lamp_on_at_start = true;     // switch the lamp on when the engine starts
+  // What calibrate() runs; the engine fills in the instrument's name and configuration hash,
+  // the capture options and the log.
+  calibration::InstrumentCalibrationOptions calibration_procedure;
 
   Result<void> validate() const;
 };
@@ -88,6 +102,11 @@ class RunEngine : public Control {
   Result<void> calibrate(const CalibrateRequest& request) override;
 
   const std::string& store_path() const;
+
+  // Added with the engine: the lamp's power, from any thread (the light source serialises its
+  // exchanges). Switching it off during a run trips the lamp suspender; on again (after its
+  // warm-up) clears it. kNotReady when the instrument has no light source.
+  Result<void> set_lamp(bool on);
 
   struct Impl;  // engine/src/engine_impl.h
 

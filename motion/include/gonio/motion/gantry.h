@@ -64,6 +64,15 @@ class Gantry {
 
   void emergency_stop();
   bool emergency_stopped() const { return estopped_; }
+
+  // Asks the move in progress on another thread to end early: its axes decelerate and hold
+  // (AxisMotion::stop, sent by the moving thread) and move_to() returns kStopped. Unlike
+  // emergency_stop() nothing latches in the axes and no drive faults: it is how a run is
+  // paused or aborted (docs/daemon.md). The request stays set, and move_to() refuses with
+  // kStopped, until clear_stop_request(). Any thread.
+  void request_stop() { stop_requested_ = true; }
+  bool stop_requested() const { return stop_requested_; }
+  void clear_stop_request() { stop_requested_ = false; }
   // Clears the emergency stop (axis faults are reset by the next home_all()).
   void clear_emergency_stop() { estopped_ = false; }
 
@@ -80,6 +89,7 @@ class Gantry {
   GantryOptions options_;
   MoveModel model_;
   std::atomic<bool> estopped_{false};
+  std::atomic<bool> stop_requested_{false};
 };
 
 }  // namespace gonio::motion

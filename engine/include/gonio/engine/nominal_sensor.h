@@ -1,0 +1,45 @@
+// The camera's sensor as its data sheet states it, for runs without a calibration.
+//
+// The HDR bracket planner and the merge (calibration/hdr.h) need a noise model of the sensor:
+// its conversion gain, read noise, dark signal and saturation level. A calibrated run gets
+// them measured (calibration::SensorCalibration, from the calibration set); an uncalibrated
+// run has none, and calibration::load_for_run hands it an empty one, which the bracket
+// planner refuses (conversion gain 0). So the engine builds one from these nominal figures
+// (REFERENCE.md §2's camera by default) for the pixel format, gain and black level the camera
+// has. Nothing of it is measured: its only use is to choose exposures and weight them in the
+// merge; the samples of such a run are in relative units and flagged so (docs/daemon.md,
+// "Uncalibrated runs").
+#pragma once
+
+#include "gonio/calibration/sensor_calibration.h"
+#include "gonio/common/error.h"
+#include "gonio/drivers/camera.h"
+
+namespace gonio::engine {
+
+struct NominalSensor {
+  // In the 12-bit DN the ADC produces, at 0 dB.
+  double conversion_gain_e_per_dn = 2.5;
+  double read_noise_e = 5;
+  double dark_current_e_per_s = 10;
+  double full_well_e = 10000;
+  int adc_bits = 12;
+  // The saturation level stated to the merge is this fraction of the full well above the
+  // black level: a nominal well is not a measured plateau, so keep clear of it.
+  double saturation_fraction = 0.99;
+
+  // Every field in its domain; the message names it, its value and the bound.
+  Result<void> validate() const;
+};
+
+// The sensor calibration the bracket planner and the merge take, for frames of `format` at
+// `gain_db` (K scales as 10^(−G/20)) and `black_level` (DN, the camera's BlackLevel), from the
+// nominal figures: dark(t) = black + D t, σ²_dark(t) = σ_read² + q²/12 + (D/K) t, σ²(μ) = μ/K +
+// σ²_dark, saturation at black + saturation_fraction · full well / K (at most the ADC's top
+// code). Values in the format's DN: × 16 for Mono16 (MSB-aligned), ÷ 16 for Mono8.
+Result<calibration::SensorCalibration> nominal_sensor_calibration(const NominalSensor& sensor,
+                                                                  drivers::PixelFormat format,
+                                                                  double gain_db,
+                                                                  double black_level);
+
+}  // namespace gonio::engine

@@ -1,0 +1,254 @@
+// submit(): a plan validated, expanded and planned in the caller's thread (pure computation),
+// then stored as a new run with its targets in the planned visiting order and queued
+// (docs/daemon.md, "Submitting"). A bad plan is refused before anything is stored.
+//
+// A list plan's sample file comes with the request (the daemon may not see the client's
+// folders): the plan and its files are written to <state_dir>/plans/<hash>/, the hash being
+// SHA-256 of the plan's text and of each file's name and content (so that two submissions of
+// one plan text with different files never share a folder), and the plan is parsed with its
+// origin there; the store's events record the folder, so that a restarted engine parses the
+// run's plan the same way.
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+
+#include "engine_impl.h"
+#include "gonio/common/sha256.h"
+#include "gonio/plan/planner.h"
+#include "gonio/plan/targets.h"
+#include "gonio/store/records.h"
+
+namespace gonio::engine {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A file name the request may use: relative, inside its folder, nothing odd.
+Result<void> check_name(const std::string& name, std::string_view what) {
+  const fs::path p(name);
+  if (name.empty() || p.is_absolute() || name.find('\0') != std::string::npos)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "submit: {} = \"{}\": must be a relative file name", what, name);
+  for (const fs::path& part : p.lexically_normal()) {
+    if (part == ".." || part == ".")
+      return make_error(ErrorCode::kInvalidArgument,
+                        "submit: {} = \"{}\": must stay inside the plan's folder", what, name);
+  }
+  return {};
+}
+
+Result<void> write_text(const fs::path& path, const std::string& text) {
+  std::error_code ec;
+  fs::create_directories(path.parent_path(), ec);
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) return make_error(ErrorCode::kIo, "submit: cannot write {}", path.string());
+  return {};
+}
+
+// Messages about the daemon's copy name the file as the client knows it.
+Error client_view(Error e, const std::string& folder) {
+  if (folder.empty()) return e;
+  const std::string prefix = folder + "/";
+  for (std::size_t at; (at = e.message.find(prefix)) != std::string::npos;)
+    e.message.erase(at, prefix.size());
+  return e;
+}
+
+std::string pair_text(const kinematics::DirectionPair& p) {
+  return fmt::format("θ_i {:g}° φ_i {:g}° θ_o {:g}° φ_o {:g}°", p.in.theta_deg, p.in.phi_deg,
+                     p.out.theta_deg, p.out.phi_deg);
+}
+
+}  // namespace
+
+Result<SubmitResult> RunEngine::Impl::submit(const SubmitRequest& request) {
+  {
+    std::lock_guard lock(mutex);
+    if (stopping) return make_error(ErrorCode::kNotReady, "submit: the daemon is stopping");
+    if (status.state == EngineState::kFaulted)
+      return make_error(ErrorCode::kNotReady, "submit: the engine is faulted ({}): reset it first",
+                        status.fault);
+  }
+  GONIO_TRY(check_name(request.plan_name, "plan_name"));
+  if (request.plan_name.find('/') != std::string::npos)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "submit: plan_name = \"{}\": must be a file name without folders",
+                      request.plan_name);
+  for (const auto& [name, text] : request.files)
+    GONIO_TRY(check_name(name, "files key"));
+  auto plan = plan::parse_plan_string(request.plan_text, request.plan_name);
+  if (!plan) return make_error(std::move(plan).error());
+
+  // A list plan: its files into the daemon's folder, and the plan parsed there.
+  std::string folder_name;
+  fs::path folder;
+  bool created_folder = false;
+  // Removes the folder this submission wrote, unless a stored run refers to it.
+  class Cleanup {
+   public:
+    Cleanup(fs::path dir, const bool* armed) : dir_(std::move(dir)), armed_(armed) {}
+    Cleanup(const Cleanup&) = delete;
+    Cleanup& operator=(const Cleanup&) = delete;
+    ~Cleanup() {
+      std::error_code ec;
+      if (*armed_) fs::remove_all(dir_, ec);
+    }
+
+   private:
+    fs::path dir_;
+    const bool* armed_;
+  };
+  bool remove_folder = false;
+  std::optional<Cleanup> cleanup;
+  if (plan->strategy == plan::Strategy::kList) {
+    const std::string used = fs::path(plan->list.file).lexically_normal().string();
+    if (fs::path(plan->list.file).is_absolute())
+      return make_error(ErrorCode::kInvalidArgument,
+                        "{}: targets.list.file = \"{}\": the daemon does not read the client's "
+                        "folders; give a relative name and send the file with the plan",
+                        request.plan_name, plan->list.file);
+    if (!request.files.contains(used)) {
+      std::string sent;
+      for (const auto& [name, text] : request.files)
+        sent += (sent.empty() ? "" : ", ") + name;
+      return make_error(ErrorCode::kInvalidArgument,
+                        "{}: targets.list.file = \"{}\": not among the files sent with the plan "
+                        "({})",
+                        request.plan_name, used, sent.empty() ? "none" : sent);
+    }
+    Sha256 h;
+    h.update(request.plan_text);
+    for (const auto& [name, text] : request.files) {
+      h.update(std::string_view("\0", 1));
+      h.update(name);
+      h.update(std::string_view("\0", 1));
+      h.update(text);
+    }
+    const auto digest = h.finish();
+    for (const std::uint8_t b : digest)
+      folder_name += fmt::format("{:02x}", b);
+    folder = fs::path(plans_dir) / folder_name;
+    std::error_code ec;
+    if (!fs::exists(folder / "plan.toml", ec)) {
+      // Written under a temporary name and renamed, so a folder is complete or absent.
+      static std::atomic<unsigned> counter{0};
+      const fs::path staging =
+          fs::path(plans_dir) /
+          fmt::format(".tmp-{}-{}-{}", folder_name.substr(0, 16), ::getpid(), counter++);
+      fs::remove_all(staging, ec);
+      GONIO_TRY(write_text(staging / "plan.toml", request.plan_text));
+      for (const auto& [name, text] : request.files)
+        GONIO_TRY(write_text(staging / fs::path(name).lexically_normal(), text));
+      fs::rename(staging, folder, ec);
+      if (ec) {
+        fs::remove_all(staging, ec);  // written by a submission of the same plan meanwhile
+      } else {
+        created_folder = true;
+      }
+    }
+    remove_folder = created_folder;
+    cleanup.emplace(folder, &remove_folder);
+    plan = plan::parse_plan_string(request.plan_text, (folder / "plan.toml").string());
+    if (!plan) return make_error(client_view(std::move(plan).error(), folder.string()));
+  }
+
+  // Targets, reachability and the visiting order. (The adaptive strategy, once the plan
+  // parser accepts it, chooses its targets here: fixed before the run is stored.)
+  auto planner = plan::Planner::create(options.instrument, *plan);
+  if (!planner) return make_error(std::move(planner).error());
+  auto targets = plan::make_targets(*plan, &planner->geometry());
+  if (!targets) return make_error(client_view(std::move(targets).error(), folder.string()));
+  auto summary = planner->plan(targets->targets);
+  if (!summary) return make_error(std::move(summary).error());
+  SubmitResult result;
+  result.targets = static_cast<int>(summary->order.size());
+  result.unreachable = static_cast<int>(summary->unreachable.size());
+  result.estimate_s = summary->total_s;
+  for (const plan::UnreachableTarget& u : summary->unreachable) {
+    const plan::Target& t = targets->targets[u.target];
+    result.unreachable_report +=
+        fmt::format("{}target {}{} ({}): {}: {}", result.unreachable_report.empty() ? "" : "\n",
+                    u.target, t.line > 0 ? fmt::format(" (line {})", t.line) : "",
+                    pair_text(t.pair), kinematics::to_string(u.refusal.reason), u.refusal.message);
+  }
+  if (summary->order.empty())
+    return make_error(ErrorCode::kInvalidArgument, "{}: none of its {} targets is reachable:\n{}",
+                      request.plan_name, targets->targets.size(), result.unreachable_report);
+
+  // The calibration new runs use.
+  std::optional<calibration::RunCalibration> cal;
+  std::string cal_json, note;
+  {
+    std::lock_guard lock(mutex);
+    cal = calibration;
+    cal_json = calibration_json;
+    note = calibration_note;
+  }
+  if (!cal && !request.allow_uncalibrated)
+    return make_error(ErrorCode::kNotReady,
+                      "submit: no calibration is loaded: {} (the request's allow_uncalibrated)",
+                      note.empty() ? "none" : note);
+
+  store::RunSpec spec;
+  spec.plan = request.plan_text;
+  spec.provenance.sample_id = plan->sample.id;
+  spec.provenance.sample_description = plan->sample.description;
+  spec.provenance.operator_name = plan->sample.operator_name;
+  spec.provenance.x_axis_orientation =
+      fmt::format("{} (x_axis_deg = {:g})", plan->sample.x_axis, plan->sample.x_axis_deg);
+  spec.provenance.devices = identities;
+  spec.calibration_id = cal ? cal->id : std::string();
+  for (const plan::PlannedMove& m : summary->order) {
+    const plan::Target& t = targets->targets[m.target];
+    store::TargetSpec ts;
+    ts.theta_i_deg = t.pair.in.theta_deg;
+    ts.phi_i_deg = t.pair.in.phi_deg;
+    ts.theta_o_deg = t.pair.out.theta_deg;
+    ts.phi_o_deg = t.pair.out.phi_deg;
+    ts.joints = {m.joints.light_deg, m.joints.detector_deg, m.joints.tilt_deg,
+                 m.joints.azimuth_deg};
+    spec.targets.push_back(ts);
+  }
+  {
+    std::lock_guard store_lock(store_mutex);
+    if (cal) GONIO_TRY(store->add_calibration(cal->id, cal_json));
+    auto id = store->create_run(spec);
+    if (!id) return make_error(std::move(id).error());
+    result.run = *id;
+    if (!folder_name.empty()) {
+      if (auto ok = store->add_event(*id, std::nullopt, "plan_files", folder_name); !ok) {
+        (void)store->set_run_state(*id, store::RunState::kAborted);
+        return make_error(std::move(ok).error());
+      }
+    }
+    auto info = store->run(*id);
+    if (!info) return make_error(std::move(info).error());
+    result.uuid = info->uuid;
+    remove_folder = false;  // the run refers to it now
+    std::lock_guard lock(mutex);
+    const bool starts_now =
+        !status.run && status.queue.empty() &&
+        (status.state == EngineState::kIdle || status.state == EngineState::kHoming);
+    result.queue_position = starts_now ? 0 : static_cast<int>(status.queue.size()) + 1;
+    status.queue.push_back({*id, info->uuid, plan->sample.id, result.targets, info->created_utc});
+  }
+  log(spdlog::level::info,
+      LogLine("run_submitted")
+          .add("uuid", result.uuid)
+          .add("plan", request.plan_name)
+          .add("sample", plan->sample.id)
+          .add("targets", result.targets)
+          .add("unreachable", result.unreachable)
+          .add("estimate_s", result.estimate_s)
+          .add("calibration", cal ? cal->id : std::string("uncalibrated"))
+          .add("queue_position", result.queue_position),
+      result.run, std::nullopt);
+  wake.notify_all();
+  return result;
+}
+
+}  // namespace gonio::engine

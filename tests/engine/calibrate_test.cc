@@ -1,0 +1,93 @@
+// The whole calibration through the engine's operator waits (label slow: the procedure alone
+// takes about 30 s): calibrate() asks for each mount, an "operator" thread answers each
+// request by changing gonio-sim's mounted material over its control socket and continuing;
+// the set is saved where the daemon keeps it and loaded for new runs; a run then measures the
+// Lambertian sample with it.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "engine_fixture.h"
+
+namespace gonio::engine {
+namespace {
+
+using namespace testing;
+
+// gonio-sim mounts one chessboard: the large one serves both board steps.
+constexpr const char* kLargeBoard = R"(
+[sim.camera.target]
+squares_x = 15
+squares_y = 12
+square_m = 0.005
+plate_m = 0.1
+)";
+
+TEST(EngineCalibrate, CalibratesThroughOperatorWaitsAndRunsWithTheResult) {
+  EngineSim rig(kLargeBoard);
+  EngineOptions o = rig.options();
+  o.calibration_procedure.geometric.board = o.calibration_procedure.geometric.large_board;
+  auto engine = rig.open(o);
+  ASSERT_NE(engine, nullptr);
+  ASSERT_TRUE(EngineSim::wait_idle_homed(*engine));
+  const std::uint64_t before = engine->events().last_seq();
+  ASSERT_TRUE(engine->calibrate({}));
+  std::vector<std::string> asked;
+  const auto t0 = std::chrono::steady_clock::now();
+  // The operator: each request answered by mounting what it asks for.
+  for (;;) {
+    const auto request = wait_event(
+        *engine, "operator", before,
+        [&](const Event& e) {
+          return e.data.contains("what") &&
+                 std::find(asked.begin(), asked.end(), e.data["id"].get<std::string>()) ==
+                     asked.end();
+        },
+        300s);
+    if (!request) break;
+    const std::string what = request->data["what"];
+    asked.push_back(request->data["id"]);
+    const std::string material = what == "mount:mirror"           ? "mirror"
+                                 : what == "mount:white_standard" ? "white"
+                                 : what == "mount:sample"         ? "sample"
+                                                                  : "target";
+    ASSERT_EQ(rig.sim().control("camera material " + material).rfind("ok", 0), 0u);
+    ASSERT_TRUE(engine->continue_(request->data["id"]));
+    std::printf("%s answered after %.1f s\n", what.c_str(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (what == "mount:sample") break;
+  }
+  EXPECT_EQ(asked.size(), 5u);
+  ASSERT_TRUE(gonio::testing::wait_until(
+      [&] { return engine->status().state == EngineState::kIdle; }, 300s, 10ms));
+  const std::string id = engine->status().calibration_id;
+  ASSERT_EQ(id.substr(0, 7), "sha256:") << "not calibrated";
+  EXPECT_TRUE(std::filesystem::exists(rig.calibration_path()));
+  std::printf("calibrated in %.1f s: %s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+              id.c_str());
+
+  auto run = engine->submit(request(grid_plan("after-calibration", 20), "c.toml"));
+  ASSERT_TRUE(run) << run.error().message;
+  const auto end = wait_run_end(*engine, run->run);
+  ASSERT_TRUE(end);
+  ASSERT_TRUE(is_run_event(*end, "finished"));
+  store::Store s = open_reader(*engine);
+  EXPECT_EQ(s.run(run->run)->calibration_id, id);
+  for (int t = 0; t < run->targets; ++t) {
+    const auto good = good_samples(s, run->run, t);
+    ASSERT_FALSE(good.empty());
+    double sum = 0;
+    for (const auto& r : good)
+      sum += r.brdf;
+    const double ratio = sum / double(good.size()) / kLambertFr;
+    std::printf("target %d: mean f_r / (ρ/π) = %.4f over %zu samples\n", t, ratio, good.size());
+    EXPECT_NEAR(ratio, 1, 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace gonio::engine

@@ -1,0 +1,284 @@
+// The run engine against gonio-sim over its real transports (Modbus TCP, Zaber and SCPI on
+// ptys, USB3 Vision on local sockets): the example configuration with a lamp that warms up at
+// once and a camera timeout that survives the sanitiser build, motion 20 times faster than
+// real (the axes' profiles, settle and exposures all scaled), a calibration made from the
+// simulator's truth (much faster than the procedure), and small plans: the pipeline reads
+// only the middle 20 mm of the 50 mm sample, so that each target's ROI stays small.
+#pragma once
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "gonio/calibration/calibration_set.h"
+#include "gonio/engine/engine.h"
+#include "gonio/engine/events.h"
+#include "gonio/instrument/instrument_config.h"
+#include "gonio/store/store.h"
+#include "test_env.h"
+
+namespace gonio::engine::testing {
+
+using namespace std::chrono_literals;
+using gonio::testing::TempDir;
+
+inline constexpr const char* kInstrumentName = "ref4";
+inline constexpr const char* kConfigHash = "engine-test-config";
+// gonio-sim's default sample: Lambertian, ρ = 0.5.
+inline constexpr double kLambertFr = 0.5 / std::numbers::pi;
+
+// The example configuration for gonio-sim, with `append` (more TOML) at the end.
+inline std::string sim_config(const TempDir& dir, const std::string& append = {}) {
+  std::string text =
+      gonio::testing::read_file(gonio::testing::source_path("examples/ref4-sim.toml"));
+  text = std::regex_replace(text, std::regex("warmup_s = 30.0"), "warmup_s = 0.01");
+  text = std::regex_replace(text, std::regex("timeout_ms = 1000"), "timeout_ms = 60000");
+  text += append;
+  const std::string path = dir.file("ref4-engine.toml");
+  gonio::testing::write_file(path, text);
+  return path;
+}
+
+// A grid at Δφ = 180° (the plane of incidence): θ_i from 0 to `theta_i_stop` every 20°,
+// θ_o 30° and 50°, so (theta_i_stop / 20 + 1) × 2 targets; a short HDR bracket (the
+// Lambertian sample needs one or two exposures). `extra` is appended (more keys of [capture]).
+inline std::string grid_plan(const std::string& sample, int theta_i_stop = 40,
+                             const std::string& extra = {}) {
+  return fmt::format(R"(format_version = 1
+[sample]
+id = "{}"
+operator = "engine test"
+x_axis = "the notch"
+isotropic = true
+[targets]
+strategy = "grid"
+[targets.grid]
+theta_i = {{ start = 0, stop = {}, step = 20 }}
+theta_o = {{ start = 30, stop = 50, step = 20 }}
+phi_d = 180
+reciprocity = false
+[capture]
+exposure_estimate_s = 0.02
+{}
+[capture.hdr]
+target_snr = 30
+start_exposure_s = 0.005
+max_total_exposure_s = 0.5
+)",
+                     sample, theta_i_stop, extra);
+}
+
+// The simulator's truth as a calibration set (docs/simulator.md, "Radiometric scale"): the
+// reference camera and the nominal chain; the sensor of docs/radiometry.md (2.5 e⁻/DN, 2 DN
+// read noise, black 16 DN, 4 DN/s dark current, 0.5 % PRNU); the instrument constant from
+// the lamp's definition, 5e5 e⁻/s for f_r = 1/π at normal incidence from 0.6 m, over a
+// monitor reading of 0.5 mA at nominal output: C = 5e5 / 2.5 / 0.5e-3 · π · 0.6².
+inline calibration::CalibrationSet truth_calibration() {
+  calibration::CalibrationSet s;
+  s.instrument_name = kInstrumentName;
+  s.instrument_config_hash = kConfigHash;
+  calibration::SensorCalibration& c = s.sensor_calibration;
+  c.format = drivers::PixelFormat::kMono12;
+  c.gain_db = 0;
+  c.black_level = 16;
+  c.conversion_gain_e_per_dn = {2.5, 0.01, 40};
+  c.read_noise_dn = {2.0, 0.01, 12};
+  c.saturation_dn = {4005, 1, 4};
+  c.saturation_point_dn = {3990, 5, 2};
+  c.linearity_error_pct = {0.05, 0.01, 30};
+  c.prnu_rms = {0.005, 0.0001, 30};
+  calibration::DarkModel& d = c.dark;
+  d.format = c.format;
+  d.gain_db = 0;
+  d.black_level = 16;
+  d.roi = {0, 0, 1280, 1024};
+  d.quantisation_step_dn = 1;
+  d.offset_dn = {16, 0.01, 12};
+  d.rate_dn_per_s = {4, 0.01, 12};
+  d.variance_at_zero_dn2 = {4 + 1.0 / 12, 0.04, 12};
+  d.dark_shot_dn2_per_s = {1.6, 0.05, 12};
+  d.uniformity = "uniform (the simulator's truth)";
+  s.white.constant = 5e5 / 2.5 / 0.5e-3 * std::numbers::pi * 0.36;
+  s.white.constant_sigma = 2e4;
+  s.white.pixels = 180000;
+  s.white.joints = {{0, -45, 0, 0}};
+  return s;
+}
+
+inline std::string time_scale_or(const std::string& fallback) {
+  const char* v = std::getenv("GONIO_ENGINE_TIME_SCALE");
+  return v != nullptr && *v != '\0' ? std::string(v) : fallback;
+}
+
+// gonio-sim started for one test, and the engine's options for it.
+class EngineSim {
+ public:
+  // GONIO_ENGINE_TIME_SCALE overrides the time scale, to measure the engine's overhead against
+  // the simulator running in real time (1) by hand; the tests' figures are for 20.
+  explicit EngineSim(const std::string& append = {}, const std::string& time_scale = "20")
+      : sim_(sim_config(scratch_, append), {"--time-scale", time_scale_or(time_scale)}) {}
+
+  gonio::testing::SimProcess& sim() { return sim_; }
+  const TempDir& state() const { return state_; }
+  std::string calibration_path() const { return state_.file("calibration/calibration.json"); }
+
+  EngineOptions options() {
+    EngineOptions o;
+    EXPECT_TRUE(sim_.ready());
+    auto cfg = instrument::load_instrument_config(sim_.client_config());
+    EXPECT_TRUE(cfg) << cfg.error().message;
+    if (cfg) o.instrument = std::move(*cfg);
+    o.instrument_name = kInstrumentName;
+    o.instrument_config_hash = kConfigHash;
+    o.state_dir = state_.path();
+    o.store.reserve_bytes = 1 << 20;  // /tmp may be small; the reserve has its own test
+    o.pipeline.sample_size_mm = 20;
+    o.pipeline.bin_px = 32;
+    o.suspenders.poll = 20ms;
+    return o;
+  }
+
+  void write_truth_calibration() {
+    calibration::CalibrationSet set = truth_calibration();
+    std::filesystem::create_directories(state_.file("calibration"));
+    auto saved = set.save(calibration_path());
+    ASSERT_TRUE(saved) << saved.error().message;
+  }
+
+  std::unique_ptr<RunEngine> open(EngineOptions o) {
+    auto engine = RunEngine::open(std::move(o));
+    EXPECT_TRUE(engine) << engine.error().message;
+    return engine ? std::move(*engine) : nullptr;
+  }
+
+  // The engine open with the truth calibration, homed and idle.
+  std::unique_ptr<RunEngine> open_calibrated() {
+    write_truth_calibration();
+    auto engine = open(options());
+    if (engine) {
+      EXPECT_TRUE(wait_idle_homed(*engine));
+    }
+    return engine;
+  }
+
+  static bool wait_idle_homed(RunEngine& e, std::chrono::milliseconds timeout = 60s) {
+    return gonio::testing::wait_until(
+        [&] {
+          const Status s = e.status();
+          return s.state == EngineState::kIdle && s.homed;
+        },
+        timeout, 2ms);
+  }
+
+ private:
+  TempDir scratch_;
+  gonio::testing::SimProcess sim_;
+  TempDir state_;
+};
+
+inline SubmitRequest request(std::string plan, std::string name, bool allow_uncalibrated = false,
+                             std::map<std::string, std::string> files = {}) {
+  SubmitRequest r;
+  r.plan_text = std::move(plan);
+  r.plan_name = std::move(name);
+  r.files = std::move(files);
+  r.allow_uncalibrated = allow_uncalibrated;
+  return r;
+}
+inline MoveRequest joints_request(kinematics::Joints j) {
+  MoveRequest r;
+  r.joints = j;
+  return r;
+}
+inline MoveRequest pair_request(kinematics::DirectionPair p) {
+  MoveRequest r;
+  r.pair = p;
+  return r;
+}
+inline CaptureRequest capture_request(double exposure_us, bool dark) {
+  CaptureRequest r;
+  r.exposure_us = exposure_us;
+  r.dark = dark;
+  return r;
+}
+
+// Every event published so far.
+inline std::vector<Event> all_events(RunEngine& e) {
+  return e.events().since(0, 1'000'000);
+}
+
+inline std::vector<Event> events_of(RunEngine& e, const std::string& kind) {
+  std::vector<Event> out;
+  for (Event& ev : all_events(e))
+    if (ev.kind == kind) out.push_back(std::move(ev));
+  return out;
+}
+
+// Waits for an event of `kind` after `after_seq` for which `match` holds; returns it.
+inline std::optional<Event> wait_event(RunEngine& e, const std::string& kind,
+                                       std::uint64_t after_seq,
+                                       const std::function<bool(const Event&)>& match = {},
+                                       std::chrono::milliseconds timeout = 120s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::uint64_t seen = after_seq;
+  for (;;) {
+    for (Event& ev : e.events().since(seen, 100000)) {
+      seen = ev.seq;
+      if (ev.kind == kind && (!match || match(ev))) return ev;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now > deadline) return std::nullopt;
+    e.events().wait_after(seen,
+                          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now));
+  }
+}
+
+inline bool is_run_event(const Event& ev, const std::string& what) {
+  return ev.kind == "run" && ev.data.value("event", "") == what;
+}
+
+// Waits until the run is finished (or aborted) in the store's view, as its events say.
+inline std::optional<Event> wait_run_end(RunEngine& e, std::int64_t run,
+                                         std::chrono::milliseconds timeout = 180s) {
+  return wait_event(
+      e, "run", 0,
+      [&](const Event& ev) {
+        return ev.run == run && (is_run_event(ev, "finished") || is_run_event(ev, "aborted"));
+      },
+      timeout);
+}
+
+// The store as a reader sees it (beside the engine, the one writer).
+inline store::Store open_reader(RunEngine& e) {
+  store::StoreOptions o;
+  o.read_only = true;
+  auto s = store::Store::open(e.store_path(), o);
+  EXPECT_TRUE(s) << s.error().message;
+  return std::move(*s);
+}
+
+// Unflagged samples of one target (flags clear of the fit's reject mask).
+inline std::vector<store::SampleRow> good_samples(store::Store& s, std::int64_t run, int target) {
+  std::vector<store::SampleRow> out;
+  auto rows = s.sample_rows(run, target);
+  EXPECT_TRUE(rows) << rows.error().message;
+  if (!rows) return out;
+  for (const store::SampleRow& r : *rows)
+    if ((r.flags & store::kDefaultRejectMask) == 0) out.push_back(r);
+  return out;
+}
+
+}  // namespace gonio::engine::testing
