@@ -1,7 +1,7 @@
 # goniod's run engine (docs/daemon.md): its pieces without devices (unit), and the engine
 # against gonio-sim over its real transports (sim): runs, pause and resume, abort, the
 # emergency stop, suspenders, restart, operator waits; the whole calibration through the
-# operator waits (slow).
+# operator waits.
 gonio_add_test(engine_unit_test SOURCES unit_test.cc LABEL unit DEPS gonio::engine)
 target_include_directories(engine_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(engine_unit_test PRIVATE spdlog::spdlog fmt::fmt)
@@ -10,6 +10,6 @@ foreach(name run pause suspender restart operator)
                  DEPS gonio::engine gonio::instrument OpenCV::core OpenCV::imgcodecs)
   add_dependencies(engine_${name}_test gonio-sim)
 endforeach()
-gonio_add_test(engine_calibrate_test SOURCES calibrate_test.cc LABEL slow
+gonio_add_test(engine_calibrate_test SOURCES calibrate_test.cc LABEL sim
                DEPS gonio::engine gonio::instrument)
 add_dependencies(engine_calibrate_test gonio-sim)
