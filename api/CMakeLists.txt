@@ -5,8 +5,13 @@
 gonio_add_library(api
   SOURCES
     src/api_json.cc
+    src/api_requests.cc
     src/daemon_config.cc
     src/server.cc
+    src/server_control.cc
+    src/server_events.cc
+    src/server_http.cc
+    src/server_runs.cc
     src/token.cc
     src/client.cc
   PUBLIC_DEPS gonio::common gonio::engine nlohmann_json::nlohmann_json

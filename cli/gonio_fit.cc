@@ -12,7 +12,8 @@
 // The result JSON holds model, params, stderr (null where the fit cannot give one, with the
 // reason in stderr_note), metrics (n, rmse, log_rmse, max_rel_err, bic), time_s and the
 // solver's termination; with --model auto also the candidates and the reasons for the
-// choice. Without -o it is printed. The report goes to stderr. --eval prints the sample
+// choice (brdf/fit_result.h writes it, the same writer as goniod's export?format=fit).
+// Without -o it is printed. The report goes to stderr. --eval prints the sample
 // file with the brdf column filled by the model. Exit 0 on success; 1 with one line on
 // stderr saying why otherwise (2 for a malformed command line).
 //
@@ -39,6 +40,7 @@
 #include <string>
 
 #include "gonio/brdf/factory.h"
+#include "gonio/brdf/fit_result.h"
 #include "gonio/brdf/fitter.h"
 #include "gonio/brdf/material_export.h"
 #include "gonio/brdf/model_selection.h"
@@ -52,40 +54,6 @@ using gonio::ErrorCode;
 using gonio::Result;
 using nlohmann::ordered_json;
 namespace brdf = gonio::brdf;
-
-ordered_json summary_json(const brdf::FitSummary& s) {
-  ordered_json j;
-  j["model"] = s.model;
-  ordered_json params = ordered_json::object(), stderrs = ordered_json::object();
-  for (std::size_t k = 0; k < s.params.size(); ++k) {
-    params[s.names[k]] = s.params[k];
-    stderrs[s.names[k]] = s.covariance_ok ? ordered_json(s.stderrs[k]) : ordered_json(nullptr);
-  }
-  j["params"] = params;
-  j["stderr"] = stderrs;
-  if (!s.covariance_ok) j["stderr_note"] = s.covariance_message;
-  j["metrics"] = {{"n", s.metrics.n},
-                  {"rmse", s.metrics.rmse},
-                  {"log_rmse", s.metrics.log_rmse},
-                  {"max_rel_err", s.metrics.max_rel_err},
-                  {"bic", s.metrics.bic}};
-  j["time_s"] = s.time_s;
-  j["termination"] = s.termination;
-  j["iterations"] = s.iterations;
-  j["final_cost"] = s.final_cost;
-  j["loss"] = {{"kind", std::string(brdf::to_string(s.options.loss))},
-               {"epsilon", s.options.epsilon},
-               {"robust", std::string(brdf::to_string(s.options.robust))},
-               {"robust_scale", s.options.robust_scale}};
-  if (s.multimodal) j["multimodality"] = s.multimodality;
-  if (!s.degeneracies.empty()) {
-    ordered_json notes = ordered_json::array();
-    for (const auto& d : s.degeneracies)
-      notes.push_back(d.message);
-    j["notes"] = notes;
-  }
-  return j;
-}
 
 Result<std::string> read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -224,15 +192,9 @@ Result<brdf::SampleSet> read_store_samples(const std::string& path, const std::s
                  "scales (albedos, specular scales), are in relative units, not sr⁻¹\n",
                  static_cast<long long>(run->id));
   }
-  provenance = {{"file", path},
-                {"run", run->id},
-                {"units", relative ? "relative" : "sr^-1"},
-                {"uuid", run->uuid},
-                {"sample_id", run->provenance.sample_id},
-                {"calibration_id", run->calibration_id},
-                {"targets_committed", run->done},
-                {"targets", run->targets},
-                {"samples_left_out_rejected", samples->rejected}};
+  provenance =
+      brdf::store_source_json({path, run->id, run->uuid, run->provenance.sample_id,
+                               run->calibration_id, run->done, run->targets, samples->rejected});
   return std::move(samples->set);
 }
 
@@ -343,14 +305,7 @@ int main(int argc, char** argv) {
     so.fit = options;
     auto sel = brdf::select_model(*data, so);
     if (!sel) return fail(sel.error().message);
-    j = summary_json(sel->fit);
-    ordered_json cands = ordered_json::array();
-    for (const auto& c : sel->candidates)
-      cands.push_back({{"model", c.model},
-                       {"level", c.level},
-                       {"bic", c.summary.metrics.bic},
-                       {"log_rmse", c.summary.metrics.log_rmse}});
-    j["selection"] = {{"chosen", sel->chosen}, {"reason", sel->reason}, {"candidates", cands}};
+    j = brdf::fit_result_json(*sel);
     std::fputs(report == "full" ? sel->fit.full_report().c_str() : sel->fit.brief_report().c_str(),
                stderr);
     std::fputs(sel->reason.c_str(), stderr);
@@ -361,7 +316,7 @@ int main(int argc, char** argv) {
     if (!model) return fail(model.error().message, 2);
     auto s = brdf::fit(*model, *data, options);
     if (!s) return fail(s.error().message);
-    j = summary_json(*s);
+    j = brdf::fit_result_json(*s);
     fitted_model = s->model;
     fitted_params = s->params;
     std::fputs(report == "full" ? s->full_report().c_str() : s->brief_report().c_str(), stderr);

@@ -1,0 +1,77 @@
+// goniod's HTTP API (docs/api.md is the contract): every route, served over the run
+// engine's Control interface (engine/control.h) and, for the runs and their exports, over a
+// read-only store::Store of its own (StoreOptions::read_only; the engine owns the writer).
+//
+//   engine::RunEngine engine = …;
+//   api::ApiServer server(engine, {.listen = "127.0.0.1", .port = 0, .token = token, …});
+//   GONIO_TRY(server.start());       // bound and listening when it returns
+//   … server.port() …
+//   server.stop();                   // event streams end cleanly, handlers finish
+//
+// What it promises:
+// - Every POST needs `Authorization: Bearer <token>` (compared in constant time); a
+//   missing or wrong one gets 401 and is logged. GETs need none.
+// - Bodies over max_request_bytes get 413 (the body is not kept); unknown routes 404, a
+//   known route with another method 405 (with Allow); a bad body or query 400 naming the
+//   field; an engine error its status by ErrorCode (docs/api.md, "Requests and errors");
+//   an exception inside a handler 500 with its message. None of these changes anything or
+//   stops the server.
+// - GET /events is a server-sent event stream of the engine's EventBus: Last-Event-ID or
+//   ?since=SEQ resumes after that event, a `lost` event says what is gone, a comment line
+//   is sent every keep_alive without events, and stop() ends each stream with its final
+//   chunk. Each stream holds one of the server's threads; beyond max_event_streams a
+//   stream request gets 503.
+// - Each request logs one line through spdlog: `event=request method=POST
+//   path=/api/v1/pause status=409 ms=0.4 remote=127.0.0.1`.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "gonio/common/error.h"
+#include "gonio/engine/control.h"
+
+namespace gonio::api {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1";  // an address; another than loopback only when configured
+  int port = 8470;                   // 0: a free port (port() says which)
+  std::string token;                 // the bearer token POSTs must carry; required
+  std::size_t max_request_bytes = std::size_t{16} << 20;
+  // The store the engine writes, read here for runs, show, export and fit; empty or absent
+  // file: no runs yet.
+  std::string store_path;
+  int threads = 16;           // the server's thread pool (each event stream holds one)
+  int max_event_streams = 8;  // at most this many at once
+  std::chrono::milliseconds keep_alive{15000};  // SSE comment interval without events
+  std::chrono::seconds read_timeout{10};        // a request's headers and body
+  int fit_threads = 0;                          // Ceres threads of a fit or export (0: every core)
+
+  // The first option out of its domain, by name and value.
+  Result<void> validate() const;
+};
+
+class ApiServer {
+ public:
+  ApiServer(engine::Control& control, ServerOptions options);
+  ~ApiServer();  // stop()
+  ApiServer(const ApiServer&) = delete;
+  ApiServer& operator=(const ApiServer&) = delete;
+
+  // Binds (the error names the address and why) and serves on a thread of its own.
+  Result<void> start();
+  int port() const;         // the bound port, once started
+  std::string url() const;  // "http://127.0.0.1:PORT"
+  // Ends the event streams (each with its final chunk), stops accepting, waits for the
+  // requests being handled. Idempotent.
+  void stop();
+
+  struct Impl;  // api/src/server_impl.h
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gonio::api

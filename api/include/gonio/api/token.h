@@ -1,0 +1,34 @@
+// goniod's bearer token (docs/api.md, "Authentication"): 32 random bytes from the kernel
+// (getrandom(2)) written as 64 lower-case hex digits and a newline to a file only its owner
+// may read (mode 0600). Whoever can read the file can drive the instrument.
+//
+// ensure_token() creates it at the daemon's first start: the folder is made (mode 0700) if
+// absent, the token is written and fsynced under a temporary name created with O_EXCL and
+// mode 0600, then linked to its final name (link(2) fails when the name exists, so two
+// daemons starting at once never overwrite each other's token; the loser reads the winner's)
+// and the folder fsynced. Later starts read the file and refuse it, with the reason, when it
+// is not a regular file, when its group or others may read or write it, or when it does not
+// hold exactly 64 hex digits.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "gonio/common/error.h"
+
+namespace gonio::api {
+
+inline constexpr std::size_t kTokenHexDigits = 64;
+
+// The token in the file at `path`, created first when there is none.
+Result<std::string> ensure_token(const std::string& path);
+// The token in an existing file, checked as above.
+Result<std::string> read_token(const std::string& path);
+// A fresh token (64 hex digits).
+Result<std::string> generate_token();
+
+// Whether `given` equals `expected`, in a time that depends only on their lengths, not on
+// where they first differ (a timing side channel would let a client guess it byte by byte).
+bool token_matches(std::string_view expected, std::string_view given);
+
+}  // namespace gonio::api

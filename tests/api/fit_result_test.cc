@@ -1,0 +1,114 @@
+// brdf/fit_result.h is the one writer of the fit result JSON: gonio-fit's output is exactly
+// fit_result_json() of the same fit (with the fit's own time), byte for byte, for one
+// model and for --model auto, so that the API's export (which calls it) is gonio-fit's.
+#include "gonio/brdf/fit_result.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <regex>
+#include <string>
+
+#include "gonio/brdf/factory.h"
+#include "gonio/brdf/sample_file.h"
+#include "gonio/brdf/vec3.h"
+#include "test_env.h"
+
+namespace gonio::testing {
+namespace {
+
+using nlohmann::ordered_json;
+
+class FitResult : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto model = brdf::make_model("lambert+ggx");
+    ASSERT_TRUE(model);
+    const double truth[] = {0.25, 0.6, 0.2};
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::normal_distribution<double> noise(0, 0.02);
+    brdf::SampleSet set;
+    set.has_brdf = true;
+    for (int i = 0; i < 600; ++i) {
+      brdf::Sample s;
+      s.theta_i_deg = 80 * std::sqrt(u(rng));
+      s.theta_o_deg = 80 * std::sqrt(u(rng));
+      s.phi_o_deg = i % 2 ? 180 + 30 * (u(rng) - 0.5) : 360 * u(rng);
+      s.brdf = model->eval(truth, brdf::direction_from_angles_deg(s.theta_i_deg, 0),
+                           brdf::direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg)) *
+               std::exp(noise(rng));
+      set.samples.push_back(s);
+    }
+    samples_ = dir_.file("samples.csv");
+    ASSERT_TRUE(brdf::write_sample_file(samples_, set));
+    auto read = brdf::read_sample_file(samples_);
+    ASSERT_TRUE(read);
+    auto data = brdf::make_fit_data(*read);
+    ASSERT_TRUE(data);
+    data_ = std::move(*data);
+    options_.threads = 1;
+  }
+
+  // gonio-fit's result for `model` with one thread, and its time_s.
+  std::string gonio_fit(const std::string& model, double* time_s) {
+    const CommandResult r = run_command({program_path("gonio-fit"), samples_, "--model", model,
+                                         "--threads", "1", "-o", dir_.file("fit.json")});
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    const std::string text = read_file(dir_.file("fit.json"));
+    *time_s = ordered_json::parse(text).at("time_s").get<double>();
+    return text;
+  }
+
+  TempDir dir_;
+  std::string samples_;
+  brdf::FitData data_;
+  brdf::FitOptions options_;
+};
+
+TEST_F(FitResult, GonioFitWritesFitResultJsonByteForByte) {
+  auto model = brdf::make_model("lambert+ggx");
+  auto s = brdf::fit(*model, data_, options_);
+  ASSERT_TRUE(s) << s.error().message;
+  double time_s = 0;
+  const std::string cli = gonio_fit("lambert+ggx", &time_s);
+  s->time_s = time_s;
+  ordered_json j = brdf::fit_result_json(*s);
+  j["samples"] = samples_;
+  EXPECT_EQ(cli, j.dump(2) + "\n");
+  // The documented keys, in order.
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j.items())
+    keys.push_back(k);
+  EXPECT_EQ(keys, (std::vector<std::string>{"model", "params", "stderr", "metrics", "time_s",
+                                            "termination", "iterations", "final_cost", "loss",
+                                            "samples"}));
+  EXPECT_NEAR(j["params"]["ggx.alpha"].get<double>(), 0.2, 0.01);
+}
+
+TEST_F(FitResult, AutoSelectionTooByteForByte) {
+  brdf::SelectionOptions so;
+  so.fit = options_;
+  auto sel = brdf::select_model(data_, so);
+  ASSERT_TRUE(sel) << sel.error().message;
+  double time_s = 0;
+  const std::string cli = gonio_fit("auto", &time_s);
+  sel->fit.time_s = time_s;
+  ordered_json j = brdf::fit_result_json(*sel);
+  j["samples"] = samples_;
+  EXPECT_EQ(cli, j.dump(2) + "\n");
+  EXPECT_EQ(j["selection"]["chosen"], j["model"]);
+}
+
+TEST(StoreSource, NamesTheRunAndItsUnits) {
+  const ordered_json j = brdf::store_source_json({"s.db", 3, "u", "S-7", "", 10, 12, 5});
+  EXPECT_EQ(j.dump(), R"({"file":"s.db","run":3,"units":"relative","uuid":"u","sample_id":"S-7",)"
+                      R"("calibration_id":"","targets_committed":10,"targets":12,)"
+                      R"("samples_left_out_rejected":5})");
+  EXPECT_EQ(brdf::store_source_json({"s.db", 3, "u", "S-7", "cal", 10, 12, 5})["units"], "sr^-1");
+}
+
+}  // namespace
+}  // namespace gonio::testing
