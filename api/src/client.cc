@@ -220,7 +220,7 @@ Result<std::string> read_endpoint(const std::string& state_dir) {
   return url;
 }
 
-Result<std::string> read_token(const std::string& path) {
+Result<std::string> read_client_token(const std::string& path) {
   auto text = slurp(path, ErrorCode::kRefused,
                     " (only who can read the token may drive the instrument: run gonioctl as "
                     "a member of goniod's group, or give --token-file)");
@@ -273,7 +273,7 @@ ApiResult<std::string> Client::url() const {
 ApiResult<std::string> Client::token() const {
   const std::string path =
       options_.token_file.empty() ? state_dir_of(options_) + "/token" : options_.token_file;
-  auto token = read_token(path);
+  auto token = read_client_token(path);
   if (!token) return fail(std::move(token).error());
   return *token;
 }

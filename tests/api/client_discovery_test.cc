@@ -124,14 +124,14 @@ TEST(ClientDiscovery, EndpointMissingEmptyOrMalformed) {
 TEST(ClientDiscovery, TokenFile) {
   TempDir dir;
   write_file(dir.file("token"), "  " + kToken + "\n");
-  auto token = gonio::api::read_token(dir.file("token"));
+  auto token = gonio::api::read_client_token(dir.file("token"));
   ASSERT_TRUE(token) << token.error().message;
   EXPECT_EQ(*token, kToken);
 }
 
 TEST(ClientDiscovery, TokenMissingUnreadableOrMalformed) {
   TempDir dir;
-  auto missing = gonio::api::read_token(dir.file("token"));
+  auto missing = gonio::api::read_client_token(dir.file("token"));
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().code, ErrorCode::kRefused);
   EXPECT_EQ(missing.error().message,
@@ -140,7 +140,7 @@ TEST(ClientDiscovery, TokenMissingUnreadableOrMalformed) {
                 "instrument: run gonioctl as a member of goniod's group, or give --token-file)");
 
   write_file(dir.file("token"), "abc123\n");
-  auto short_token = gonio::api::read_token(dir.file("token"));
+  auto short_token = gonio::api::read_client_token(dir.file("token"));
   ASSERT_FALSE(short_token);
   EXPECT_EQ(
       short_token.error().message,
@@ -149,7 +149,7 @@ TEST(ClientDiscovery, TokenMissingUnreadableOrMalformed) {
   std::string bad = kToken;
   bad[10] = 'g';
   write_file(dir.file("token"), bad);
-  auto not_hex = gonio::api::read_token(dir.file("token"));
+  auto not_hex = gonio::api::read_client_token(dir.file("token"));
   ASSERT_FALSE(not_hex);
   EXPECT_EQ(not_hex.error().message,
             dir.file("token") + ": not a token: character 11 is not a hexadecimal digit");
@@ -157,7 +157,7 @@ TEST(ClientDiscovery, TokenMissingUnreadableOrMalformed) {
   if (::geteuid() != 0) {  // root reads any file: the permission case only for others
     write_file(dir.file("token"), kToken);
     ::chmod(dir.file("token").c_str(), 0);
-    auto denied = gonio::api::read_token(dir.file("token"));
+    auto denied = gonio::api::read_client_token(dir.file("token"));
     ASSERT_FALSE(denied);
     EXPECT_NE(denied.error().message.find("Permission denied"), std::string::npos);
   }

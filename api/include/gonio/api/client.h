@@ -58,8 +58,9 @@ std::string state_dir_of(const ClientOptions& options);
 Result<std::string> parse_base_url(std::string_view text, std::string_view where);
 // The address in <state_dir>/endpoint.
 Result<std::string> read_endpoint(const std::string& state_dir);
-// The token in `path`: 64 hexadecimal digits, surrounding white space ignored.
-Result<std::string> read_token(const std::string& path);
+// The token in `path` as the client reads it: 64 hexadecimal digits, surrounding white
+// space ignored (the daemon's own, stricter reading is token.h's read_token).
+Result<std::string> read_client_token(const std::string& path);
 
 struct ApiError : Error {
   int http_status = 0;   // 0: no answer came
