@@ -204,6 +204,36 @@ void parse_pipeline(const TomlTable& t, engine::EngineOptions& e, Problems& prob
   }
 }
 
+// A chessboard of [daemon.calibration]: its squares and their side.
+void parse_board(const TomlTable& t, calibration::ChessboardSpec& b, Problems& problems) {
+  check_known(t, {"squares_x", "squares_y", "square_mm"}, problems);
+  std::int64_t sx = b.squares_x, sy = b.squares_y;
+  problems.take(t.integer_in("squares_x", sx, 3, 200), sx);
+  problems.take(t.integer_in("squares_y", sy, 3, 200), sy);
+  if ((sx + sy) % 2 == 0)
+    problems.add("{}: squares_x + squares_y = {}: must be odd (a board whose orientation the "
+                 "detector can tell)",
+                 t.where("squares_x"), sx + sy);
+  b.squares_x = static_cast<int>(sx);
+  b.squares_y = static_cast<int>(sy);
+  double side_mm = b.square_m * 1e3;
+  if (problems.take(number_above(t, "square_mm", side_mm, 0, 100), side_mm))
+    b.square_m = side_mm * 1e-3;
+}
+
+// The calibration procedure's boards (docs/calibration.md): the sample-sized board for the
+// gantry, and the large board for the intrinsics (use_large_board = false: the intrinsics come
+// from the sample-sized board's views).
+void parse_calibration(const TomlTable& t, engine::EngineOptions& e, Problems& problems) {
+  check_known(t, {"board", "large_board", "use_large_board"}, problems);
+  calibration::GeometricProcedureOptions& g = e.calibration_procedure.geometric;
+  parse_board(sub_table(t, "board", problems), g.board, problems);
+  parse_board(sub_table(t, "large_board", problems), g.large_board, problems);
+  bool use_large = true;
+  if (problems.take(t.boolean_or("use_large_board", true), use_large) && !use_large)
+    g.intrinsics_poses.clear();
+}
+
 tl::expected<DaemonConfig, ConfigProblems> parse(const TomlTable& doc,
                                                  const DaemonOverrides& overrides) {
   Problems problems;
@@ -222,7 +252,7 @@ tl::expected<DaemonConfig, ConfigProblems> parse(const TomlTable& doc,
   check_known(d,
               {"instrument", "instrument_name", "state_dir", "listen", "port", "token_file",
                "max_request_bytes", "log_level", "resume_on_start", "home_on_start", "store", "run",
-               "suspenders", "pipeline"},
+               "suspenders", "pipeline", "calibration"},
               problems);
 
   // Where things are.
@@ -307,6 +337,7 @@ tl::expected<DaemonConfig, ConfigProblems> parse(const TomlTable& doc,
   parse_run(sub_table(d, "run", problems), e, problems);
   parse_suspenders(sub_table(d, "suspenders", problems), e, problems);
   parse_pipeline(sub_table(d, "pipeline", problems), e, problems);
+  parse_calibration(sub_table(d, "calibration", problems), e, problems);
 
   // The instrument configuration, checked as a whole by its own reader.
   if (!c.instrument_path.empty()) {
