@@ -3,6 +3,7 @@
 # queue of sweep plans over the instrument: move, settle, expose (HDR), pipeline, commit.
 gonio_add_library(engine
   SOURCES
+    src/adaptive_run.cc
     src/control.cc
     src/engine.cc
     src/events.cc

@@ -159,6 +159,12 @@ struct RunEngine::Impl {
   TargetAttempt measure_target(int index);
   calibration::MonitorReader monitor();
 
+  // adaptive_run.cc (worker): at the end of an adaptive run's pilot, choose the rest of its
+  // targets and append them as batch 1. true: targets were added (the run goes on); false:
+  // nothing to add (not adaptive, batch 1 stored already, or nothing chosen). An error of
+  // kInvalidArgument is the choice's (the run is aborted), others the store's (a fault).
+  Result<bool> extend_adaptive_run();
+
   // run_context.cc (worker, with the store lock)
   Result<std::unique_ptr<RunContext>> make_run_context(const store::RunInfo& info);
 

@@ -156,8 +156,9 @@ Result<SubmitResult> RunEngine::Impl::submit(const SubmitRequest& request) {
     if (!plan) return make_error(client_view(std::move(plan).error(), folder.string()));
   }
 
-  // Targets, reachability and the visiting order. (The adaptive strategy, once the plan
-  // parser accepts it, chooses its targets here: fixed before the run is stored.)
+  // Targets, reachability and the visiting order. An adaptive plan's targets are its pilot:
+  // stored as batch 0 (create_run), the rest chosen from its samples during the run
+  // (adaptive_run.cc) and appended as batch 1.
   auto planner = plan::Planner::create(options.instrument, *plan);
   if (!planner) return make_error(std::move(planner).error());
   auto targets = plan::make_targets(*plan, &planner->geometry());

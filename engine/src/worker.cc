@@ -492,7 +492,16 @@ void RunEngine::Impl::step_run() {
   }
   const std::optional<int> next = run->next_target();
   if (!next) {
-    finish_run();
+    // An adaptive run's pilot ended (or a restart found it ended): the rest of its targets.
+    auto extended = extend_adaptive_run();
+    if (!extended) {
+      if (extended.error().code == ErrorCode::kInvalidArgument)
+        abort_run("adaptive: " + extended.error().message);
+      else
+        fault("store: " + extended.error().message);
+      return;
+    }
+    if (!*extended) finish_run();
     return;
   }
   const int index = *next;

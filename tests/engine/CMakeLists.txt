@@ -13,3 +13,7 @@ endforeach()
 gonio_add_test(engine_calibrate_test SOURCES calibrate_test.cc LABEL sim
                DEPS gonio::engine gonio::instrument)
 add_dependencies(engine_calibrate_test gonio-sim)
+gonio_add_test(engine_adaptive_test SOURCES adaptive_test.cc LABEL sim
+               DEPS gonio::engine gonio::instrument)
+target_include_directories(engine_adaptive_test PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+add_dependencies(engine_adaptive_test gonio-sim)
