@@ -287,6 +287,9 @@ ApiResult<Client::Reply> Client::send(const std::string& method, const std::stri
   httplib::Client http(*base);
   http.set_connection_timeout(options_.connect_timeout);
   http.set_read_timeout(read_timeout);
+  // httplib writes the headers and the body separately: without this a POST with a body waits
+  // for the server's delayed ACK (Nagle), about 40 ms.
+  http.set_tcp_nodelay(true);
   http.set_write_timeout(options_.read_timeout);
   httplib::Headers headers = {{"Accept", "application/json"}};
   if (method == "POST") {
