@@ -178,7 +178,10 @@ echo "== the sweep: $(basename "$plan") (docs/plan.md)"
 ctl check "$plan" --config "$out/sim/instrument.toml" | head -n 6
 t_run="$(now)"
 ctl --json submit --wait "$plan" > "$out/submit.json"
-run="$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["run"])' "$out/submit.json")"
+run="$(python3 -c '
+import json, sys
+r = json.load(open(sys.argv[1]))["run"]
+print(r["id"] if isinstance(r, dict) else r)' "$out/submit.json")"
 echo "   run $run finished in $(since "$t_run") s"
 ctl show "$run"
 
