@@ -1,0 +1,12 @@
+# The programs end to end on the simulator: gonio-sim, goniod and gonioctl as processes
+# (e2e_rig.h), and goniod killed with SIGKILL mid-sweep and restarted until its run is done.
+function(gonio_e2e_test name source)
+  gonio_add_test(${name} SOURCES ${source} LABEL sim
+                 DEPS gonio::common gonio::store PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                      fmt::fmt OpenCV::core OpenCV::imgcodecs)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/api)  # goniod_process.h
+  add_dependencies(${name} goniod gonio-sim gonioctl)
+endfunction()
+
+gonio_e2e_test(e2e_goniod_sim_test goniod_sim_test.cc)
+gonio_e2e_test(e2e_goniod_kill_sim_test goniod_kill_sim_test.cc)
