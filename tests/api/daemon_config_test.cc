@@ -163,7 +163,7 @@ TEST_F(DaemonConfigTest, EveryBadValueNamesFileLineAndKey) {
   EXPECT_EQ(problem("colour = \"blue\"\n"),
             f + ":3: daemon.colour: unknown key (known keys: instrument, instrument_name, "
                 "state_dir, listen, port, token_file, max_request_bytes, log_level, "
-                "resume_on_start, home_on_start, store, run, suspenders, pipeline)");
+                "resume_on_start, home_on_start, store, run, suspenders, pipeline, calibration)");
   EXPECT_EQ(problem("store = 3\n"), f + ":3: daemon.store = 3: must be a table");
   EXPECT_EQ(problem("[daemon.store]\nretention = \"some\"\n"),
             f + ":4: daemon.store.retention = \"some\": must be \"all\", \"none\" or "
@@ -278,6 +278,33 @@ TEST(EndpointUrl, WildcardsBecomeLoopbackAndIpv6GetsBrackets) {
   EXPECT_EQ(endpoint_url("::", 2), "http://[::1]:2");
   EXPECT_EQ(endpoint_url("fe80::1", 3), "http://[fe80::1]:3");
   EXPECT_EQ(endpoint_url("192.168.1.20", 4), "http://192.168.1.20:4");
+}
+
+TEST(DaemonCalibrationBoards, AreReadAndAnEvenSumIsRefused) {
+  gonio::testing::TempDir dir;
+  const std::string instrument = gonio::testing::source_path("examples/ref4-sim.toml");
+  const std::string good = dir.file("good.toml");
+  gonio::testing::write_file(good, "[daemon]\ninstrument = \"" + instrument +
+                                       "\"\nstate_dir = \"" + dir.path() +
+                                       "\"\n[daemon.calibration]\n"
+                                       "board = { squares_x = 15, squares_y = 12, square_mm = 5 }\n"
+                                       "use_large_board = false\n");
+  auto c = load_daemon_config(good, {});
+  ASSERT_TRUE(c) << (c ? "" : c.error().front().message);
+  const auto& g = c->engine.calibration_procedure.geometric;
+  EXPECT_EQ(g.board.squares_x, 15);
+  EXPECT_EQ(g.board.squares_y, 12);
+  EXPECT_DOUBLE_EQ(g.board.square_m, 0.005);
+  EXPECT_TRUE(g.intrinsics_poses.empty());
+  const std::string bad = dir.file("bad.toml");
+  gonio::testing::write_file(bad, "[daemon]\ninstrument = \"" + instrument +
+                                      "\"\nstate_dir = \"" + dir.path() +
+                                      "\"\n[daemon.calibration]\n"
+                                      "board = { squares_x = 12, squares_y = 12 }\n");
+  auto refused = load_daemon_config(bad, {});
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().front().message.find("must be odd"), std::string::npos)
+      << refused.error().front().message;
 }
 
 }  // namespace
