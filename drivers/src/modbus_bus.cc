@@ -38,6 +38,11 @@ ModbusErrorClass classify_modbus_errno(int err) {
   }
 }
 
+// Whether `e` is a Modbus exception: a whole, well-formed reply that said no (busy, gateway).
+static bool is_exception_reply(int e) {
+  return e == EMBXSBUSY || e == EMBXGPATH || e == EMBXGTAR || e == EMBXACK || e == EMBXNACK;
+}
+
 // A ticket lock: turns are granted in the order they were asked for, so a transaction that
 // gives the bus up between attempts cannot take it straight back ahead of a waiting one.
 class ModbusBus::Turn {
@@ -178,6 +183,13 @@ Result<void> ModbusBus::transact(int unit, Op op, std::uint16_t address, int cou
             close_turn();
             break;
           case ModbusErrorClass::kTransient:
+            // A reply may still be on its way: this attempt's, late, or the rest of a corrupt
+            // frame. Wait one response timeout on the bus (as libmodbus's own
+            // MODBUS_ERROR_RECOVERY_PROTOCOL does), then discard whatever came, so that no
+            // later exchange takes it for its own reply: RTU frames carry no transaction id,
+            // and a stale reply of the same unit, function and length would pass every check.
+            if (!is_exception_reply(last_errno))
+              std::this_thread::sleep_for(std::chrono::duration<double>(config_.response_timeout_s));
             modbus_flush(ctx_);
             break;
         }

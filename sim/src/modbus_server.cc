@@ -22,6 +22,35 @@ namespace {
 constexpr int kTickMs = 5;  // the server loop's longest wait: watchdog and fault checks
 constexpr auto kRelistenPeriod = std::chrono::milliseconds(200);
 
+// A reply held back by a random fault, with the time it is due.
+struct LateReply {
+  std::chrono::steady_clock::time_point due;
+  int fd;
+  std::vector<std::uint8_t> bytes;
+};
+
+// The server loop's wait: its tick, or less when a late reply falls due sooner.
+int poll_timeout_ms(const std::vector<LateReply>& late) {
+  int ms = kTickMs;
+  const auto now = std::chrono::steady_clock::now();
+  for (const LateReply& r : late) {
+    const auto left = std::chrono::ceil<std::chrono::milliseconds>(r.due - now).count();
+    ms = std::clamp(static_cast<int>(left), 0, ms);
+  }
+  return ms;
+}
+
+// Sends (through `send`) and forgets the late replies that are due, oldest first.
+template <typename Send>
+void send_due(std::vector<LateReply>& late, Send send) {
+  const auto now = std::chrono::steady_clock::now();
+  std::stable_sort(late.begin(), late.end(),
+                   [](const LateReply& a, const LateReply& b) { return a.due < b.due; });
+  auto first_pending = late.begin();
+  while (first_pending != late.end() && first_pending->due <= now) send(*first_pending++);
+  late.erase(late.begin(), first_pending);
+}
+
 bool take_one(std::atomic<int>& counter) {
   int n = counter.load();
   while (n > 0) {
@@ -175,6 +204,26 @@ void ModbusServer::tick_units() {
   for (auto& [unit, device] : units_) device->tick();
 }
 
+ModbusServer::RandomFault ModbusServer::draw_random_fault() {
+  const int rate = faults_.random_per_million.load();
+  if (rate <= 0) return RandomFault::kNone;
+  if (const std::uint64_t g = faults_.random_generation.load(); g != rng_generation_) {
+    rng_generation_ = g;
+    rng_state_ = faults_.random_seed.load();
+  }
+  // SplitMix64 (Steele, Lea and Flood 2014): a small generator with a full period.
+  rng_state_ += 0x9E3779B97F4A7C15ull;
+  std::uint64_t z = rng_state_;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  const std::uint64_t draw = z % 2'000'000;  // two faults share the rate evenly
+  if (draw < static_cast<std::uint64_t>(rate)) return RandomFault::kLate;
+  if (draw >= 1'000'000 && draw - 1'000'000 < static_cast<std::uint64_t>(rate))
+    return RandomFault::kSpoil;
+  return RandomFault::kNone;
+}
+
 void ModbusServer::delay_reply() {
   if (const int ms = faults_.delay_ms.load(); ms > 0)
     std::this_thread::sleep_for(std::chrono::milliseconds(ms));
@@ -239,7 +288,9 @@ void ModbusServer::run_tcp() {
   std::vector<Client> clients;
   bool was_disconnected = false;
   auto next_listen = std::chrono::steady_clock::now();
+  std::vector<LateReply> late;
   auto close_all = [&] {
+    late.clear();
     for (auto& c : clients) ::close(c.fd);
     stats_.connections_closed += clients.size();
     clients.clear();
@@ -265,9 +316,12 @@ void ModbusServer::run_tcp() {
     if (listen_fd_ >= 0) fds.push_back({listen_fd_, POLLIN, 0});
     const std::size_t first_client = fds.size();
     for (auto& c : clients) fds.push_back({c.fd, POLLIN, 0});
-    ::poll(fds.data(), fds.size(), kTickMs);
+    ::poll(fds.data(), fds.size(), poll_timeout_ms(late));
     tick_units();
     if (stopping_) break;
+    send_due(late, [](const LateReply& r) {
+      write_all(r.fd, r.bytes.data(), r.bytes.size(), FdKind::kSocket);  // gone: no matter
+    });
     if (listen_fd_ >= 0 && (fds[1].revents & POLLIN)) {
       const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
       if (fd >= 0) {
@@ -309,6 +363,11 @@ void ModbusServer::run_tcp() {
         c.buf.erase(c.buf.begin(), c.buf.begin() + 6 + length);
         auto reply = handle_pdu(unit, pdu, true);
         if (reply.empty() || take_one(faults_.drop_next)) continue;
+        const RandomFault fault = draw_random_fault();
+        if (fault == RandomFault::kSpoil) {
+          ++stats_.spoilt_replies;
+          continue;
+        }
         delay_reply();
         std::vector<std::uint8_t> frame;
         put16(frame, tid);
@@ -316,6 +375,13 @@ void ModbusServer::run_tcp() {
         put16(frame, static_cast<std::uint16_t>(reply.size() + 1));
         frame.push_back(static_cast<std::uint8_t>(unit));
         frame.insert(frame.end(), reply.begin(), reply.end());
+        if (fault == RandomFault::kLate) {
+          ++stats_.late_replies;
+          late.push_back({std::chrono::steady_clock::now() +
+                              std::chrono::milliseconds(faults_.late_ms.load()),
+                          c.fd, std::move(frame)});
+          continue;
+        }
         if (!write_all(c.fd, frame.data(), frame.size(), FdKind::kSocket)) {
           mark_dead(c.fd);  // the client is gone: its further requests need no answer
           break;
@@ -324,6 +390,7 @@ void ModbusServer::run_tcp() {
     }
     for (int fd : dead) {
       std::erase_if(clients, [fd](const Client& c) { return c.fd == fd; });
+      std::erase_if(late, [fd](const LateReply& r) { return r.fd == fd; });
       ::close(fd);
       ++stats_.connections_closed;
     }
@@ -334,15 +401,17 @@ void ModbusServer::run_tcp() {
 void ModbusServer::run_rtu() {
   const int fd = pty_->master_fd();
   std::vector<std::uint8_t> buf;
+  std::vector<LateReply> late;
   auto last_byte = std::chrono::steady_clock::now();
   // Modbus over Serial Line §2.5.1.1: frames are separated by 3.5 character times of
   // silence; at 115200 baud the spec fixes that at 1.75 ms. Twice that resynchronises here.
   constexpr auto kSilence = std::chrono::microseconds(3500);
   while (!stopping_) {
     pollfd fds[2] = {{wake_pipe_[0], POLLIN, 0}, {fd, POLLIN, 0}};
-    ::poll(fds, 2, buf.empty() ? kTickMs : 1);
+    ::poll(fds, 2, buf.empty() ? poll_timeout_ms(late) : 1);
     tick_units();
     if (stopping_) break;
+    send_due(late, [fd](const LateReply& r) { write_all(fd, r.bytes.data(), r.bytes.size()); });
     const auto now = std::chrono::steady_clock::now();
     if (fds[1].revents & POLLIN) {
       std::uint8_t chunk[512];
@@ -368,14 +437,26 @@ void ModbusServer::run_rtu() {
       std::vector<std::uint8_t> pdu(frame.begin() + 1, frame.end() - 2);
       auto reply = handle_pdu(unit == 0 ? -1 : unit, pdu, false);
       if (unit == 0 || reply.empty() || take_one(faults_.drop_next)) continue;
+      const RandomFault fault = draw_random_fault();
       delay_reply();
       std::vector<std::uint8_t> out;
       out.push_back(static_cast<std::uint8_t>(unit));
       out.insert(out.end(), reply.begin(), reply.end());
       std::uint16_t out_crc = modbus_crc16(out.data(), out.size());
       if (take_one(faults_.bad_crc_next)) out_crc ^= 0x5A5A;
+      if (fault == RandomFault::kSpoil) {
+        ++stats_.spoilt_replies;
+        out_crc ^= 0xA5A5;
+      }
       out.push_back(static_cast<std::uint8_t>(out_crc & 0xFF));
       out.push_back(static_cast<std::uint8_t>(out_crc >> 8));
+      if (fault == RandomFault::kLate) {
+        ++stats_.late_replies;
+        late.push_back({std::chrono::steady_clock::now() +
+                            std::chrono::milliseconds(faults_.late_ms.load()),
+                        fd, std::move(out)});
+        continue;
+      }
       write_all(fd, out.data(), out.size());
     }
   }

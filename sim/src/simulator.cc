@@ -429,8 +429,8 @@ std::string Simulator::Impl::control_axis(const std::vector<std::string_view>& w
 
 std::string Simulator::Impl::control_bus(const std::vector<std::string_view>& w) {
   if (w.size() < 3)
-    return "error: usage: bus tcp|rtu delay MS|drop N|bad_crc N|exception N|disconnect|"
-           "reconnect|status";
+    return "error: usage: bus tcp|rtu delay MS|drop N|bad_crc N|exception N|"
+           "random PERCENT [LATE_MS [SEED]]|disconnect|reconnect|status";
   ModbusServer* server = w[1] == "tcp" ? tcp.get() : w[1] == "rtu" ? rtu.get() : nullptr;
   if (server == nullptr) return fmt::format("error: no Modbus bus '{}' served (tcp, rtu)", w[1]);
   BusFaults& f = server->faults();
@@ -445,8 +445,28 @@ std::string Simulator::Impl::control_bus(const std::vector<std::string_view>& w)
       return "ok reconnected";
     }
     if (op == "status")
-      return fmt::format("ok requests={} exceptions={}", server->stats().requests.load(),
-                         server->stats().exceptions.load());
+      return fmt::format("ok requests={} exceptions={} late={} spoilt={}",
+                         server->stats().requests.load(), server->stats().exceptions.load(),
+                         server->stats().late_replies.load(),
+                         server->stats().spoilt_replies.load());
+  }
+  if (op == "random" && w.size() >= 4 && w.size() <= 6) {
+    double percent = -1;
+    const auto [end, ec] = std::from_chars(w[3].data(), w[3].data() + w[3].size(), percent);
+    if (ec != std::errc{} || end != w[3].data() + w[3].size() || !(percent >= 0) ||
+        percent > 50)
+      return fmt::format("error: bus {} random: '{}' is not a percentage in [0, 50]", w[1], w[3]);
+    std::optional<int> late = f.late_ms.load();
+    if (w.size() >= 5 && !(late = to_count(w[4])))
+      return fmt::format("error: bus {} random: '{}' is not a delay in ms", w[1], w[4]);
+    std::optional<int> seed = 1;
+    if (w.size() == 6 && !(seed = to_count(w[5])))
+      return fmt::format("error: bus {} random: '{}' is not a seed", w[1], w[5]);
+    f.late_ms = *late;
+    f.random_seed = static_cast<std::uint64_t>(*seed);
+    f.random_per_million = static_cast<int>(std::lround(percent * 1e4));
+    ++f.random_generation;
+    return fmt::format("ok random {}% late {} ms seed {}", percent, *late, *seed);
   }
   if (w.size() == 4) {
     const auto n = to_count(w[3]);

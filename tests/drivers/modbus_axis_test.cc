@@ -256,6 +256,41 @@ TEST_P(ModbusFaultTest, UnitsShareOneBus) {
   EXPECT_FALSE(sb->homed);  // only unit 1 was homed
 }
 
+// The sweep's failure mode (issue 6): a share of the replies comes late, after the client has
+// given up on them, or spoilt. Each read asks for two registers of the same unit at one of
+// three addresses holding different values, so a stale reply taken for the next request's
+// answer (same unit, function and length: RTU has nothing else to tell them apart) would show
+// as a wrong value. Late replies fall between one and two response timeouts (100 ms), the
+// window the bus drains after a failed attempt.
+TEST_P(ModbusFaultTest, LateAndSpoiltRepliesNeverAnswerAnotherRequest) {
+  auto bus = sim_.make_bus();
+  const std::uint16_t values[3][2] = {{0x0001, 0x1111}, {0x0002, 0x2222}, {0x0003, 0x3333}};
+  for (int r = 0; r < 3; ++r)
+    ASSERT_TRUE(bus->write(1, static_cast<std::uint16_t>(2 * r), values[r], "set up"));
+  sim::BusFaults& f = sim_.server().faults();
+  f.late_ms = 150;
+  f.random_seed = 7;
+  f.random_per_million = 100'000;  // 10 %: 5 % late, 5 % spoilt
+  ++f.random_generation;
+  constexpr int kReads = 240;
+  int wrong = 0;
+  for (int i = 0; i < kReads; ++i) {
+    const int r = i % 3;
+    auto got = bus->read(1, static_cast<std::uint16_t>(2 * r), 2, "read back");
+    ASSERT_TRUE(got) << "read " << i << ": " << got.error().message;
+    if ((*got)[0] != values[r][0] || (*got)[1] != values[r][1]) ++wrong;
+  }
+  f.random_per_million = 0;
+  EXPECT_EQ(wrong, 0);
+  const std::uint64_t late = sim_.server().stats().late_replies.load();
+  const std::uint64_t spoilt = sim_.server().stats().spoilt_replies.load();
+  // About 12 of each in 240 (binomial, σ ≈ 3.4); the faults must have happened, and each cost
+  // one retry (a retry can itself draw a fault: at least as many retries as faults).
+  EXPECT_GE(late, 3u);
+  EXPECT_GE(spoilt, 3u);
+  EXPECT_GE(bus->stats().retries, late + spoilt);
+}
+
 INSTANTIATE_TEST_SUITE_P(Transports, ModbusFaultTest,
                          ::testing::Values(Transport::kTcp, Transport::kRtu),
                          [](const auto& param_info) {

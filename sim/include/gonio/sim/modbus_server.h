@@ -8,7 +8,9 @@
 // thread, so while one reply is held back every client of the bus waits, and the units'
 // models are not ticked (their watchdogs and fault checks run late by up to the delay).
 // That is deliberate, and what a slow RS-485 line or a slow gateway looks like; it is not
-// a per-client latency. Tests that delay replies should keep the delay short.
+// a per-client latency. Tests that delay replies should keep the delay short. The random
+// faults' late replies (BusFaults::random_per_million) are different: they are queued with
+// their due time while the thread goes on serving, as a reply stuck in a gateway's buffer.
 //
 // When `disconnected` is set the TCP server closes every connection and its listening
 // socket; when it is cleared it listens again on the same port, retrying every 200 ms
@@ -43,6 +45,16 @@ struct BusFaults {
   std::atomic<int> bad_crc_next{0};       // RTU: the next N replies carry a wrong CRC
   std::atomic<int> exception_next{0};     // the next N requests get exception 06 (device busy)
   std::atomic<bool> disconnected{false};  // TCP: connections closed and refused; RTU: silent
+  // Random faults: each reply, with probability random_per_million / 10⁶, is either sent
+  // late_ms late (without stalling the bus: other requests are served meanwhile, and the late
+  // reply arrives when the client has long given up on it) or, with equal probability, spoilt:
+  // RTU sends it with a wrong CRC, TCP (whose frames a checksum protects on the wire) loses it.
+  // The draw is a seeded generator of the server thread (random_seed, read when the rate is
+  // set), so the fault count is reproducible for a given request sequence.
+  std::atomic<int> random_per_million{0};
+  std::atomic<int> late_ms{250};
+  std::atomic<std::uint64_t> random_seed{1};
+  std::atomic<std::uint64_t> random_generation{0};  // bumped by each `random` command
 };
 
 struct ModbusServerStats {
@@ -50,6 +62,8 @@ struct ModbusServerStats {
   std::atomic<std::uint64_t> exceptions{0};
   std::atomic<std::uint64_t> connections_accepted{0};  // TCP
   std::atomic<std::uint64_t> connections_closed{0};    // TCP, by the server or the client
+  std::atomic<std::uint64_t> late_replies{0};          // random faults: sent late
+  std::atomic<std::uint64_t> spoilt_replies{0};        // random faults: bad CRC (RTU) or lost (TCP)
 };
 
 std::uint16_t modbus_crc16(const std::uint8_t* data, std::size_t size);
@@ -94,6 +108,9 @@ class ModbusServer {
   void relisten();
   void tick_units();
   void delay_reply();
+  // The random fault for the next reply (BusFaults::random_per_million), on the server thread.
+  enum class RandomFault { kNone, kLate, kSpoil };
+  RandomFault draw_random_fault();
 
   Units units_;
   BusFaults faults_;
@@ -108,6 +125,8 @@ class ModbusServer {
   int wake_pipe_[2] = {-1, -1};
   std::atomic<bool> stopping_{false};
   std::thread thread_;
+  std::uint64_t rng_state_ = 0;       // server thread only
+  std::uint64_t rng_generation_ = 0;  // the BusFaults::random_generation it was seeded for
 };
 
 }  // namespace gonio::sim
