@@ -217,10 +217,9 @@ ModbusServer::RandomFault ModbusServer::draw_random_fault() {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   z ^= z >> 31;
-  const std::uint64_t draw = z % 2'000'000;  // two faults share the rate evenly
+  const std::uint64_t draw = z % 2'000'000;  // the two faults share the rate evenly
   if (draw < static_cast<std::uint64_t>(rate)) return RandomFault::kLate;
-  if (draw >= 1'000'000 && draw - 1'000'000 < static_cast<std::uint64_t>(rate))
-    return RandomFault::kSpoil;
+  if (draw < 2 * static_cast<std::uint64_t>(rate)) return RandomFault::kSpoil;
   return RandomFault::kNone;
 }
 

@@ -270,7 +270,7 @@ TEST_P(ModbusFaultTest, LateAndSpoiltRepliesNeverAnswerAnotherRequest) {
   sim::BusFaults& f = sim_.server().faults();
   f.late_ms = 150;
   f.random_seed = 7;
-  f.random_per_million = 100'000;  // 10 %: 5 % late, 5 % spoilt
+  f.random_per_million = 100'000;  // 10 % faulty: 5 % late, 5 % spoilt
   ++f.random_generation;
   constexpr int kReads = 240;
   int wrong = 0;

@@ -21,6 +21,7 @@
 #include <optional>
 #include <regex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "gonio/calibration/calibration_set.h"
@@ -40,12 +41,17 @@ inline constexpr const char* kConfigHash = "engine-test-config";
 // gonio-sim's default sample: Lambertian, ρ = 0.5.
 inline constexpr double kLambertFr = 0.5 / std::numbers::pi;
 
-// The example configuration for gonio-sim, with `append` (more TOML) at the end.
-inline std::string sim_config(const TempDir& dir, const std::string& append = {}) {
+// Edits of the example configuration: each `from` (a regular expression) replaced by `to`.
+using ConfigEdits = std::vector<std::pair<std::string, std::string>>;
+
+// The example configuration for gonio-sim, edited, with `append` (more TOML) at the end.
+inline std::string sim_config(const TempDir& dir, const std::string& append = {},
+                              const ConfigEdits& edits = {}) {
   std::string text =
       gonio::testing::read_file(gonio::testing::source_path("examples/ref4-sim.toml"));
   text = std::regex_replace(text, std::regex("warmup_s = 30.0"), "warmup_s = 0.01");
   text = std::regex_replace(text, std::regex("timeout_ms = 1000"), "timeout_ms = 60000");
+  for (const auto& [from, to] : edits) text = std::regex_replace(text, std::regex(from), to);
   text += append;
   const std::string path = dir.file("ref4-engine.toml");
   gonio::testing::write_file(path, text);
@@ -128,8 +134,9 @@ class EngineSim {
  public:
   // GONIO_ENGINE_TIME_SCALE overrides the time scale, to measure the engine's overhead against
   // the simulator running in real time (1) by hand; the tests' figures are for 20.
-  explicit EngineSim(const std::string& append = {}, const std::string& time_scale = "20")
-      : sim_(sim_config(scratch_, append), {"--time-scale", time_scale_or(time_scale)}) {}
+  explicit EngineSim(const std::string& append = {}, const std::string& time_scale = "20",
+                     const ConfigEdits& edits = {})
+      : sim_(sim_config(scratch_, append, edits), {"--time-scale", time_scale_or(time_scale)}) {}
 
   gonio::testing::SimProcess& sim() { return sim_; }
   const TempDir& state() const { return state_; }

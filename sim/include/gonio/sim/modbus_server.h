@@ -45,10 +45,11 @@ struct BusFaults {
   std::atomic<int> bad_crc_next{0};       // RTU: the next N replies carry a wrong CRC
   std::atomic<int> exception_next{0};     // the next N requests get exception 06 (device busy)
   std::atomic<bool> disconnected{false};  // TCP: connections closed and refused; RTU: silent
-  // Random faults: each reply, with probability random_per_million / 10⁶, is either sent
-  // late_ms late (without stalling the bus: other requests are served meanwhile, and the late
-  // reply arrives when the client has long given up on it) or, with equal probability, spoilt:
-  // RTU sends it with a wrong CRC, TCP (whose frames a checksum protects on the wire) loses it.
+  // Random faults: each reply, with probability random_per_million / 10⁶, is faulty: half of
+  // the faulty ones are sent late_ms late (without stalling the bus: other requests are served
+  // meanwhile, and the late reply arrives when the client has long given up on it), the other
+  // half spoilt: RTU sends them with a wrong CRC, TCP (whose frames a checksum protects on the
+  // wire) loses them.
   // The draw is a seeded generator of the server thread (random_seed, read when the rate is
   // set), so the fault count is reproducible for a given request sequence.
   std::atomic<int> random_per_million{0};
