@@ -14,17 +14,25 @@ namespace gonio::engine {
 namespace {
 
 struct MountText {
-  const char* what;
-  const char* thing;
+  std::string what;
+  std::string thing;
 };
 
-MountText mount_text(calibration::Mount m) {
+std::string board_text(const calibration::ChessboardSpec& b) {
+  return fmt::format("{} × {} squares of {:g} mm", b.squares_x, b.squares_y, b.square_m * 1e3);
+}
+
+// What the operator is asked to mount, with the boards the procedure was configured with
+// ([daemon.calibration]), so that the request names the board the detection looks for.
+MountText mount_text(calibration::Mount m, const calibration::InstrumentCalibrationOptions& o) {
   using calibration::Mount;
   switch (m) {
     case Mount::kLargeChessboard:
-      return {"mount:large_chessboard", "the large chessboard (15 × 12 squares of 5 mm)"};
+      return {"mount:large_chessboard",
+              fmt::format("the large chessboard ({})", board_text(o.geometric.large_board))};
     case Mount::kChessboard:
-      return {"mount:chessboard", "the sample-sized chessboard (11 × 8 squares of 4 mm)"};
+      return {"mount:chessboard",
+              fmt::format("the sample-sized chessboard ({})", board_text(o.geometric.board))};
     case Mount::kMirror:
       return {"mount:mirror", "the front-surface mirror"};
     case Mount::kWhiteStandard:
@@ -191,8 +199,8 @@ void RunEngine::Impl::job_calibrate(const CalibrateRequest& request) {
     GONIO_TRY(light->set_lamp(true));
     GONIO_TRY(light->set_shutter(true));
     calibration::InstrumentDevices devices{gantry(), *light, *camera};
-    const calibration::MountRequest mount = [this](calibration::Mount m) -> Result<void> {
-      const MountText t = mount_text(m);
+    const calibration::MountRequest mount = [this, &o](calibration::Mount m) -> Result<void> {
+      const MountText t = mount_text(m, o);
       return wait_for_operator(t.what, fmt::format("mount {} in the sample holder, then "
                                                    "`gonioctl continue`",
                                                    t.thing));

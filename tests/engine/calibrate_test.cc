@@ -50,6 +50,11 @@ TEST(EngineCalibrate, CalibratesThroughOperatorWaitsAndRunsWithTheResult) {
     if (!request) break;
     const std::string what = request->data["what"];
     asked.push_back(request->data["id"]);
+    // The request names the board the procedure was configured with.
+    if (what == "mount:chessboard" || what == "mount:large_chessboard") {
+      EXPECT_NE(request->message.find("15 × 12 squares of 5 mm"), std::string::npos)
+          << request->message;
+    }
     const std::string material = what == "mount:mirror"           ? "mirror"
                                  : what == "mount:white_standard" ? "white"
                                  : what == "mount:sample"         ? "sample"
