@@ -115,9 +115,25 @@ constexpr std::string_view kV2 = R"sql(
 ALTER TABLE targets ADD COLUMN batch INTEGER NOT NULL DEFAULT 0 CHECK (batch >= 0);
 )sql";
 
-constexpr std::array<Migration, 2> kMigrations = {{
+// Version 3: the reference measurements a run makes between its targets (the plan's
+// dark_every and white_every, docs/plan.md): which, before which target, when, and what was
+// measured (JSON). One per (run, kind, before_target), so a resumed run cannot store one twice.
+constexpr std::string_view kV3 = R"sql(
+CREATE TABLE reference_measurements (
+  id            INTEGER PRIMARY KEY,
+  run           INTEGER NOT NULL REFERENCES runs(id),
+  kind          TEXT NOT NULL CHECK (kind IN ('dark', 'white')),
+  before_target INTEGER NOT NULL CHECK (before_target >= 0),
+  utc           TEXT NOT NULL,
+  summary       TEXT NOT NULL,
+  UNIQUE (run, kind, before_target)
+) STRICT;
+)sql";
+
+constexpr std::array<Migration, 3> kMigrations = {{
     {1, "runs, targets, frames, samples, calibrations, events", kV1},
     {2, "targets.batch", kV2},
+    {3, "reference_measurements", kV3},
 }};
 static_assert(kMigrations.size() == kSchemaVersion, "one migration per schema version");
 

@@ -390,4 +390,55 @@ Result<std::vector<Event>> Store::events(std::optional<std::int64_t> run) {
   });
 }
 
+Result<void> Store::add_reference(const ReferenceMeasurement& reference) {
+  GONIO_TRY(impl_->require_writer("add_reference"));
+  auto info = run(reference.run);
+  if (!info) return tl::unexpected(std::move(info.error()));
+  if (info->state == RunState::kFinished || info->state == RunState::kAborted)
+    return make_error(ErrorCode::kInvalidArgument, "{}: run {} is {}: no reference can be added",
+                      impl_->path, reference.run, to_string(info->state));
+  if (reference.kind != "dark" && reference.kind != "white")
+    return make_error(ErrorCode::kInvalidArgument,
+                      "{}: run {}: reference kind '{}' is neither dark nor white", impl_->path,
+                      reference.run, reference.kind);
+  if (reference.before_target < 0)
+    return make_error(ErrorCode::kInvalidArgument, "{}: run {}: reference before target {}",
+                      impl_->path, reference.run, reference.before_target);
+  auto seen = impl_->db.prepare(
+      "SELECT count(*) FROM reference_measurements WHERE run = ? AND kind = ? AND before_target = ?");
+  if (!seen) return tl::unexpected(std::move(seen.error()));
+  seen->bind_all(reference.run, reference.kind, reference.before_target);
+  GONIO_TRY(seen->step());
+  if (seen->int64(0) > 0)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "{}: run {} has its {} reference before target {} already", impl_->path,
+                      reference.run, reference.kind, reference.before_target);
+  auto st = impl_->db.prepare(
+      "INSERT INTO reference_measurements (run, kind, before_target, utc, summary) "
+      "VALUES (?,?,?,?,?)");
+  if (!st) return tl::unexpected(std::move(st.error()));
+  st->bind_all(reference.run, reference.kind, reference.before_target,
+               reference.utc.empty() ? utc_now() : reference.utc, reference.summary);
+  return st->run();
+}
+
+Result<std::vector<ReferenceMeasurement>> Store::references(std::int64_t run_id) {
+  GONIO_TRY(impl_->run_row(run_id));
+  auto st = impl_->db.prepare(
+      "SELECT run, kind, before_target, utc, summary FROM reference_measurements WHERE run = ? "
+      "ORDER BY id");
+  if (!st) return tl::unexpected(std::move(st.error()));
+  st->bind_all(run_id);
+  return read_all<ReferenceMeasurement>(
+      *st, [](const sql::Statement& s) -> Result<ReferenceMeasurement> {
+        ReferenceMeasurement r;
+        r.run = s.int64(0);
+        r.kind = s.text(1);
+        r.before_target = static_cast<int>(s.int64(2));
+        r.utc = s.text(3);
+        r.summary = s.text(4);
+        return r;
+      });
+}
+
 }  // namespace gonio::store

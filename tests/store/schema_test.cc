@@ -53,7 +53,7 @@ TEST(StoreSchema, ANewStoreIsAtTheCurrentVersionInWalMode) {
   EXPECT_EQ(sqlite_query(path,
                          "SELECT group_concat(name, ',') FROM (SELECT name FROM "
                          "sqlite_schema WHERE type = 'table' ORDER BY name)"),
-            "calibrations,events,frames,runs,samples,targets\n");
+            "calibrations,events,frames,reference_measurements,runs,samples,targets\n");
 }
 
 TEST(StoreSchema, AnEmptyFileAndAnEmptyDatabaseAreMigrated) {

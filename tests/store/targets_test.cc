@@ -1,6 +1,6 @@
 // Targets added to a run after create_run (the adaptive strategy's chosen targets): batches,
 // indices continuing, the event, the refusals, all or nothing under kill -9, and a schema
-// version 1 store migrated to version 2 with its targets in batch 0.
+// version 1 store migrated to the current version with its targets in batch 0.
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <gmock/gmock.h>
@@ -273,8 +273,7 @@ TEST(StoreTargets, AVersion1StoreMigratesWithItsTargetsInBatch0) {
   sqlite3_stmt* st = nullptr;
   ASSERT_EQ(sqlite3_prepare_v2(db, "PRAGMA user_version", -1, &st, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(st, 0), 2);
-  EXPECT_EQ(kSchemaVersion, 2);
+  EXPECT_EQ(sqlite3_column_int(st, 0), kSchemaVersion);  // every migration applied
   sqlite3_finalize(st);
   sqlite3_close(db);
 }

@@ -161,4 +161,16 @@ struct Event {
   std::string utc, kind, message;
 };
 
+// A reference measured during a run, between its targets: "dark" (shutter closed) or "white"
+// (the white standard mounted). before_target is the index of the target measured next, or
+// the run's target count for the one at the end. summary is JSON, its keys the engine's
+// (docs/daemon.md, "References").
+struct ReferenceMeasurement {
+  std::int64_t run = 0;
+  std::string kind;
+  int before_target = 0;
+  std::string utc;
+  std::string summary;
+};
+
 }  // namespace gonio::store

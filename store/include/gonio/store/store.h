@@ -42,7 +42,7 @@ namespace gonio::store {
 
 // The schema this gonio writes (PRAGMA user_version) and the format version in the frame
 // files it writes (a PNG tEXt chunk "gonio").
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 inline constexpr int kFrameFormatVersion = 1;
 std::string_view software_version();  // the project version, "0.1.0"
 
@@ -173,6 +173,13 @@ class Store {
 
   Result<void> add_event(std::int64_t run, std::optional<int> target, std::string_view kind,
                          std::string_view message);
+
+  // A reference measurement of a created, running or paused run (docs/store.md); its utc is
+  // filled when empty. A second one of the same kind before the same target is refused
+  // (kInvalidArgument), so that a resumed run cannot store it twice.
+  Result<void> add_reference(const ReferenceMeasurement& reference);
+  // The run's reference measurements in the order they were stored.
+  Result<std::vector<ReferenceMeasurement>> references(std::int64_t run);
   Result<std::vector<Event>> events(std::optional<std::int64_t> run = {});
 
   // Checks every retained frame file of a run (all runs when nullopt) against its row:

@@ -1,0 +1,89 @@
+// A run's reference measurements (schema version 3): stored in order, read back, one per
+// (kind, before_target), refused for a finished run, a bad kind or a negative index, kept
+// across a reopen, and read-only access reads them.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "gonio/store/store.h"
+#include "store_fixture.h"
+#include "test_env.h"
+
+namespace gonio::store {
+namespace {
+
+using ::testing::HasSubstr;
+using gonio::testing::TempDir;
+using testing::make_run_spec;
+using testing::test_options;
+
+ReferenceMeasurement reference(std::int64_t run, std::string kind, int before,
+                               std::string summary) {
+  ReferenceMeasurement r;
+  r.run = run;
+  r.kind = std::move(kind);
+  r.before_target = before;
+  r.summary = std::move(summary);
+  return r;
+}
+
+TEST(StoreReferences, StoredInOrderOncePerKindAndTarget) {
+  TempDir dir;
+  const std::string path = dir.file("gonio.sqlite");
+  std::int64_t run = 0;
+  {
+    auto s = Store::open(path, test_options());
+    ASSERT_TRUE(s) << s.error().message;
+    auto id = s->create_run(make_run_spec(4));
+    ASSERT_TRUE(id) << id.error().message;
+    run = *id;
+    ASSERT_TRUE(s->set_run_state(run, RunState::kRunning));
+    ASSERT_TRUE(s->add_reference(reference(run, "dark", 0, R"({"offset_dn": 16.01})")));
+    ASSERT_TRUE(s->add_reference(reference(run, "white", 2, R"({"ratio": 1.001})")));
+    ASSERT_TRUE(s->add_reference(reference(run, "dark", 2, R"({"offset_dn": 16.02})")));
+    // The same kind before the same target again: refused, the first one kept.
+    auto again = s->add_reference(reference(run, "dark", 2, R"({"offset_dn": 99})"));
+    ASSERT_FALSE(again);
+    EXPECT_THAT(again.error().message, HasSubstr("dark reference before target 2 already"));
+    auto bad_kind = s->add_reference(reference(run, "grey", 1, "{}"));
+    ASSERT_FALSE(bad_kind);
+    EXPECT_THAT(bad_kind.error().message, HasSubstr("'grey' is neither dark nor white"));
+    EXPECT_FALSE(s->add_reference(reference(run, "dark", -1, "{}")));
+    auto no_run = s->add_reference(reference(run + 7, "dark", 0, "{}"));
+    ASSERT_FALSE(no_run);
+    EXPECT_THAT(no_run.error().message, HasSubstr("no run"));
+  }
+  StoreOptions ro = test_options();
+  ro.read_only = true;
+  auto s = Store::open(path, ro);
+  ASSERT_TRUE(s) << s.error().message;
+  auto refs = s->references(run);
+  ASSERT_TRUE(refs) << refs.error().message;
+  ASSERT_EQ(refs->size(), 3u);
+  EXPECT_EQ((*refs)[0].kind, "dark");
+  EXPECT_EQ((*refs)[0].before_target, 0);
+  EXPECT_EQ((*refs)[0].summary, R"({"offset_dn": 16.01})");
+  EXPECT_EQ((*refs)[1].kind, "white");
+  EXPECT_EQ((*refs)[1].before_target, 2);
+  EXPECT_EQ((*refs)[2].summary, R"({"offset_dn": 16.02})");
+  EXPECT_EQ((*refs)[2].utc.size(), 24u) << (*refs)[2].utc;  // 2026-12-13T19:30:00.000Z
+  EXPECT_FALSE(s->add_reference(reference(run, "dark", 3, "{}")));  // a reader writes nothing
+}
+
+TEST(StoreReferences, AFinishedRunTakesNoMore) {
+  TempDir dir;
+  auto s = Store::open(dir.file("gonio.sqlite"), test_options());
+  ASSERT_TRUE(s) << s.error().message;
+  auto run = s->create_run(make_run_spec(1));
+  ASSERT_TRUE(run);
+  ASSERT_TRUE(s->set_run_state(*run, RunState::kRunning));
+  ASSERT_TRUE(s->set_run_state(*run, RunState::kAborted));
+  auto r = s->add_reference(reference(*run, "dark", 1, "{}"));
+  ASSERT_FALSE(r);
+  EXPECT_THAT(r.error().message, HasSubstr("is aborted"));
+  auto refs = s->references(*run);
+  ASSERT_TRUE(refs);
+  EXPECT_TRUE(refs->empty());
+}
+
+}  // namespace
+}  // namespace gonio::store
