@@ -58,7 +58,8 @@ void remove_files(const std::string& dir, std::span<const PreparedFrame> frames)
 
 Result<void> store_target(Store::Impl& s, std::int64_t run, int target, const std::string& started,
                           const std::vector<FrameInput>& frames,
-                          const std::vector<SampleRow>& samples, const std::string& error) {
+                          const std::vector<SampleRow>& samples, const std::string& error,
+                          const std::vector<ReferenceMeasurement>& references) {
   const bool failed = !error.empty();
   const std::string what = fmt::format("{}: run {} target {}", s.path, run, target);
   const auto context = [&](Error e) { return std::move(e).with_context(what); };
@@ -207,6 +208,18 @@ Result<void> store_target(Store::Impl& s, std::int64_t run, int target, const st
                    r.u_px, r.v_px);
       GONIO_TRY(sa->run());
     }
+    auto re = s.db.prepare(
+        "INSERT INTO reference_measurements (run, kind, before_target, utc, summary) "
+        "VALUES (?,?,?,?,?)");
+    if (!re) return tl::unexpected(std::move(re.error()));
+    for (const ReferenceMeasurement& r : references) {
+      if (r.kind != "dark" && r.kind != "white")
+        return make_error(ErrorCode::kInvalidArgument, "reference kind '{}' is neither dark nor white",
+                          r.kind);
+      re->reset();
+      re->bind_all(run, r.kind, r.before_target, r.utc.empty() ? now : r.utc, r.summary);
+      GONIO_TRY(re->run());
+    }
     auto up = s.db.prepare(
         "UPDATE targets SET state = ?, attempts = ?, error = ?, started_utc = ?, "
         "committed_utc = ? WHERE run = ? AND idx = ? AND state != 'done'");
@@ -239,7 +252,7 @@ Result<void> store_target(Store::Impl& s, std::int64_t run, int target, const st
 
 Result<void> Store::commit_target(std::int64_t run, const TargetCommit& commit) {
   return store_target(*impl_, run, commit.target, commit.started_utc, commit.frames, commit.samples,
-                      {});
+                      {}, commit.references);
 }
 
 Result<void> Store::mark_failed(std::int64_t run, int target, const std::string& error,

@@ -57,9 +57,11 @@ struct Store::Impl {
 // A target of create_run or add_targets: finite angles, θ in [0, 90]; the error names it by k.
 Result<void> check_target(const TargetSpec& t, std::size_t k);
 
-// The one path for commit_target and mark_failed: `error` empty for a success.
+// The one path for commit_target and mark_failed: `error` empty for a success; `references`
+// (a success's) go into the same transaction.
 Result<void> store_target(Store::Impl& s, std::int64_t run, int target, const std::string& started,
                           const std::vector<FrameInput>& frames,
-                          const std::vector<SampleRow>& samples, const std::string& error);
+                          const std::vector<SampleRow>& samples, const std::string& error,
+                          const std::vector<ReferenceMeasurement>& references = {});
 
 }  // namespace gonio::store

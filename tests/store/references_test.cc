@@ -69,6 +69,31 @@ TEST(StoreReferences, StoredInOrderOncePerKindAndTarget) {
   EXPECT_FALSE(s->add_reference(reference(run, "dark", 3, "{}")));  // a reader writes nothing
 }
 
+// A dark reference measured for a target is committed with it, in its transaction.
+TEST(StoreReferences, CommittedWithTheTargetTheyWereMeasuredFor) {
+  TempDir dir;
+  auto s = Store::open(dir.file("gonio.sqlite"), test_options());
+  ASSERT_TRUE(s) << s.error().message;
+  auto run = s->create_run(make_run_spec(3));
+  ASSERT_TRUE(run);
+  ASSERT_TRUE(s->set_run_state(*run, RunState::kRunning));
+  testing::OwnedCommit c = testing::make_commit(0);
+  c.commit.references.push_back(reference(*run, "dark", 0, R"({"offset_dn": 16})"));
+  ASSERT_TRUE(s->commit_target(*run, c.commit));
+  // A second commit naming the same reference fails as a whole: target 1 stays pending.
+  testing::OwnedCommit c1 = testing::make_commit(1);
+  c1.commit.references.push_back(reference(*run, "dark", 0, R"({"offset_dn": 17})"));
+  ASSERT_FALSE(s->commit_target(*run, c1.commit));
+  auto first = s->first_uncommitted(*run);
+  ASSERT_TRUE(first && *first);
+  EXPECT_EQ(**first, 1);
+  EXPECT_TRUE(s->sample_rows(*run, 1)->empty());
+  auto refs = s->references(*run);
+  ASSERT_TRUE(refs);
+  ASSERT_EQ(refs->size(), 1u);
+  EXPECT_EQ((*refs)[0].summary, R"({"offset_dn": 16})");
+}
+
 TEST(StoreReferences, AFinishedRunTakesNoMore) {
   TempDir dir;
   auto s = Store::open(dir.file("gonio.sqlite"), test_options());

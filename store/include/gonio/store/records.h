@@ -116,11 +116,26 @@ struct SampleRow {
   bool operator==(const SampleRow&) const = default;
 };
 
+// A reference measured during a run, between its targets: "dark" (shutter closed) or "white"
+// (the white standard mounted). before_target is the index of the target measured next, or
+// the run's target count for the one at the end. summary is JSON, its keys the engine's
+// (docs/daemon.md, "References").
+struct ReferenceMeasurement {
+  std::int64_t run = 0;
+  std::string kind;
+  int before_target = 0;
+  std::string utc;
+  std::string summary;
+};
+
 struct TargetCommit {
   int target = 0;           // its index in the run
   std::string started_utc;  // when the target began (the move); empty: now
   std::vector<FrameInput> frames;
   std::vector<SampleRow> samples;
+  // Reference measurements made for this target (a dark reference at its pose, before its
+  // exposures), stored in the same transaction: both or neither.
+  std::vector<ReferenceMeasurement> references;
 };
 
 struct RunInfo {
@@ -159,18 +174,6 @@ struct Event {
   std::int64_t run = 0;  // 0: the store itself
   std::optional<int> target;
   std::string utc, kind, message;
-};
-
-// A reference measured during a run, between its targets: "dark" (shutter closed) or "white"
-// (the white standard mounted). before_target is the index of the target measured next, or
-// the run's target count for the one at the end. summary is JSON, its keys the engine's
-// (docs/daemon.md, "References").
-struct ReferenceMeasurement {
-  std::int64_t run = 0;
-  std::string kind;
-  int before_target = 0;
-  std::string utc;
-  std::string summary;
 };
 
 }  // namespace gonio::store
