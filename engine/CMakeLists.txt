@@ -10,6 +10,7 @@ gonio_add_library(engine
     src/jobs.cc
     src/measure_target.cc
     src/nominal_sensor.cc
+    src/references.cc
     src/run_context.cc
     src/structured_log.cc
     src/submit.cc

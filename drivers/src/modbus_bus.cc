@@ -1,6 +1,7 @@
 #include "gonio/drivers/modbus_bus.h"
 
 #include <modbus/modbus.h>
+#include <spdlog/spdlog.h>
 #include <sys/file.h>
 
 #include <algorithm>
@@ -9,8 +10,6 @@
 #include <cmath>
 #include <cstring>
 #include <thread>
-
-#include <spdlog/spdlog.h>
 
 namespace gonio::drivers {
 
@@ -68,7 +67,9 @@ class ModbusBus::Turn {
 
 ModbusBus::ModbusBus(ModbusBusConfig config) : config_(std::move(config)) {}
 
-ModbusBus::~ModbusBus() { close(); }
+ModbusBus::~ModbusBus() {
+  close();
+}
 
 std::string ModbusBus::describe() const {
   if (config_.kind == ModbusBusConfig::Kind::kTcp)
@@ -169,9 +170,15 @@ Result<void> ModbusBus::transact(int unit, Op op, std::uint16_t address, int cou
         modbus_set_slave(ctx_, unit);
         int rc = -1;
         switch (op) {
-          case Op::kRead: rc = modbus_read_registers(ctx_, address, count, data); break;
-          case Op::kWrite: rc = modbus_write_registers(ctx_, address, count, data); break;
-          case Op::kWriteOne: rc = modbus_write_register(ctx_, address, data[0]); break;
+          case Op::kRead:
+            rc = modbus_read_registers(ctx_, address, count, data);
+            break;
+          case Op::kWrite:
+            rc = modbus_write_registers(ctx_, address, count, data);
+            break;
+          case Op::kWriteOne:
+            rc = modbus_write_register(ctx_, address, data[0]);
+            break;
         }
         if (rc == count || (op == Op::kWriteOne && rc == 1)) return {};
         last_errno = rc < 0 ? errno : EMBBADDATA;
@@ -188,8 +195,12 @@ Result<void> ModbusBus::transact(int unit, Op op, std::uint16_t address, int cou
             // MODBUS_ERROR_RECOVERY_PROTOCOL does), then discard whatever came, so that no
             // later exchange takes it for its own reply: RTU frames carry no transaction id,
             // and a stale reply of the same unit, function and length would pass every check.
-            if (!is_exception_reply(last_errno))
-              std::this_thread::sleep_for(std::chrono::duration<double>(config_.response_timeout_s));
+            // On TCP the transaction id tells a stale reply (libmodbus: invalid data), so the
+            // bus drains only once one has been seen.
+            if (config_.kind == ModbusBusConfig::Kind::kRtu ? !is_exception_reply(last_errno)
+                                                             : last_errno == EMBBADDATA)
+              std::this_thread::sleep_for(
+                  std::chrono::duration<double>(config_.response_timeout_s));
             modbus_flush(ctx_);
             break;
         }

@@ -159,6 +159,25 @@ struct RunEngine::Impl {
   TargetAttempt measure_target(int index);
   calibration::MonitorReader monitor();
 
+  // references.cc (worker; docs/daemon.md, "References")
+  // The white reference due before target `index` (the plan's white_every), if it is not
+  // stored yet: the operator mounts the white standard, it is measured at the calibration's
+  // poses, the sample is mounted again; stored at once. Moves the gantry.
+  Result<void> white_reference_before(int index);
+  // The dark reference due before target `index` (at its pose and ROI, after its move), or
+  // nullopt when none is due or it is stored already. It goes into the target's commit.
+  Result<std::optional<store::ReferenceMeasurement>> dark_reference_before(int index);
+  // The run's sensor calibration and bracket planner for target `index`: the latest dark
+  // reference before it applied (`fresh`, just measured, or a stored one).
+  Result<void> use_dark_for(int index, const store::ReferenceMeasurement* fresh);
+  // After the last target: the end references. false when interrupted (run it again later).
+  Result<bool> end_references();
+  // A reference the store now holds: kept in the run's context, published as an event.
+  void reference_stored(const store::ReferenceMeasurement& ref);
+  // Asks the operator to mount `m` (calibration and references).
+  Result<void> ask_to_mount(calibration::Mount m,
+                            const calibration::InstrumentCalibrationOptions& procedure);
+
   // adaptive_run.cc (worker): at the end of an adaptive run's pilot, choose the rest of its
   // targets and append them as batch 1. true: targets were added (the run goes on); false:
   // nothing to add (not adaptive, batch 1 stored already, or nothing chosen). An error of

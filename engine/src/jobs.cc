@@ -11,39 +11,6 @@
 #include "gonio/store/records.h"
 
 namespace gonio::engine {
-namespace {
-
-struct MountText {
-  std::string what;
-  std::string thing;
-};
-
-std::string board_text(const calibration::ChessboardSpec& b) {
-  return fmt::format("{} × {} squares of {:g} mm", b.squares_x, b.squares_y, b.square_m * 1e3);
-}
-
-// What the operator is asked to mount, with the boards the procedure was configured with
-// ([daemon.calibration]), so that the request names the board the detection looks for.
-MountText mount_text(calibration::Mount m, const calibration::InstrumentCalibrationOptions& o) {
-  using calibration::Mount;
-  switch (m) {
-    case Mount::kLargeChessboard:
-      return {"mount:large_chessboard",
-              fmt::format("the large chessboard ({})", board_text(o.geometric.large_board))};
-    case Mount::kChessboard:
-      return {"mount:chessboard",
-              fmt::format("the sample-sized chessboard ({})", board_text(o.geometric.board))};
-    case Mount::kMirror:
-      return {"mount:mirror", "the front-surface mirror"};
-    case Mount::kWhiteStandard:
-      return {"mount:white_standard", "the white reference standard"};
-    case Mount::kSample:
-      return {"mount:sample", "the sample"};
-  }
-  return {"mount:unknown", "?"};
-}
-
-}  // namespace
 
 void RunEngine::Impl::job_home(const std::string& why) {
   if (stopping) return;
@@ -199,11 +166,8 @@ void RunEngine::Impl::job_calibrate(const CalibrateRequest& request) {
     GONIO_TRY(light->set_lamp(true));
     GONIO_TRY(light->set_shutter(true));
     calibration::InstrumentDevices devices{gantry(), *light, *camera};
-    const calibration::MountRequest mount = [this, &o](calibration::Mount m) -> Result<void> {
-      const MountText t = mount_text(m, o);
-      return wait_for_operator(t.what, fmt::format("mount {} in the sample holder, then "
-                                                   "`gonioctl continue`",
-                                                   t.thing));
+    const calibration::MountRequest mount = [this, &o](calibration::Mount m) {
+      return ask_to_mount(m, o);
     };
     return calibration::calibrate_instrument(devices, mount, o);
   };

@@ -128,6 +128,13 @@ TargetAttempt RunEngine::Impl::measure_target(int index) {
     return finish(TargetOutcome::kFailed, what);
   };
 
+  // A white reference due before this target (the operator mounts the standard and then the
+  // sample again; the gantry goes to the standard's poses and back).
+  if (auto white = white_reference_before(index); !white) {
+    if (interrupt) return finish(TargetOutcome::kInterrupted);
+    return failed(white.error(), "white reference");
+  }
+
   // move (and settle)
   stage(TargetStage::kMove);
   auto moved = gantry().move_to(joints);
@@ -154,6 +161,12 @@ TargetAttempt RunEngine::Impl::measure_target(int index) {
   if (auto set = camera->set_roi(*roi); !set) return failed(set.error(), "camera ROI");
   auto mask = r.pipeline->sample_mask(*roi, joints);
   if (!mask) return failed(mask.error(), "sample mask");
+  // A dark reference due before this target, at its pose and ROI; then the dark model this
+  // target's bracket and merge use.
+  auto dark = dark_reference_before(index);
+  if (!dark) return failed(dark.error(), "dark reference");
+  if (auto used = use_dark_for(index, *dark ? &**dark : nullptr); !used)
+    return failed(used.error(), "dark reference");
   std::vector<std::size_t> repeat_end;
   for (int rep = 0; rep < r.repeats; ++rep) {
     auto bracket =
@@ -213,6 +226,7 @@ TargetAttempt RunEngine::Impl::measure_target(int index) {
     frame_bytes += f.pixels.size_bytes();
     commit.frames.push_back(f);
   }
+  if (*dark) commit.references.push_back(**dark);
   std::size_t non_finite = 0;
   for (const calibration::PatchSample& p : *patches) {
     store::SampleRow row = to_row(p);
@@ -234,6 +248,7 @@ TargetAttempt RunEngine::Impl::measure_target(int index) {
     }
     return failed(committed.error(), "store");
   }
+  if (*dark) reference_stored(**dark);
   t.state = store::TargetState::kDone;
   t.attempts += 1;
   t.started_utc = started_utc;

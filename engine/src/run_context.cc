@@ -46,6 +46,25 @@ double RunContext::eta_s() const {
   return remaining * pace;
 }
 
+bool RunContext::dark_due(int index) const {
+  const int every = plan.capture.dark_every;
+  return index == 0 || index == static_cast<int>(targets.size()) ||
+         (every > 0 && index % every == 0);
+}
+
+bool RunContext::white_due(int index) const {
+  const int every = plan.capture.white_every;
+  return every > 0 && index > 0 &&
+         (index % every == 0 || index == static_cast<int>(targets.size()));
+}
+
+const store::ReferenceMeasurement* RunContext::stored_reference(std::string_view kind,
+                                                                int before) const {
+  for (const store::ReferenceMeasurement& r : references)
+    if (r.kind == kind && r.before_target == before) return &r;
+  return nullptr;
+}
+
 Result<std::unique_ptr<RunContext>> RunEngine::Impl::make_run_context(const store::RunInfo& info) {
   auto ctx = std::make_unique<RunContext>();
   ctx->info = info;
@@ -108,6 +127,10 @@ Result<std::unique_ptr<RunContext>> RunEngine::Impl::make_run_context(const stor
       calibration::BracketPlanner::create(cal.sensor, ctx->plan.capture.hdr, options.merge);
   if (!bracket) return make_error(std::move(bracket).error().with_context(what));
   ctx->bracket.emplace(std::move(*bracket));
+  ctx->planned_sensor = cal.sensor;
+  auto references = store->references(info.id);
+  if (!references) return make_error(std::move(references).error().with_context(what));
+  ctx->references = std::move(*references);
 
   // The planner's estimate of each target, for the ETA: the same move model and start pose
   // as at submit, so the same numbers.

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gonio/calibration/calibration_set.h"
@@ -26,6 +27,12 @@ struct RunContext {
   std::optional<calibration::Pipeline> pipeline;      // per target, on the sample's ROI
   std::optional<calibration::Pipeline> roi_pipeline;  // on the full sensor: sample_roi()
   std::optional<calibration::BracketPlanner> bracket;
+  // The sensor calibration the run was planned with, before any dark reference; the
+  // references stored so far (store order); the dark reference applied to `calibration.sensor`
+  // and `bracket` (its before_target; nullopt: none, the calibration's dark model).
+  calibration::SensorCalibration planned_sensor;
+  std::vector<store::ReferenceMeasurement> references;
+  std::optional<int> dark_applied;
   int repeats = 1;
   int max_attempts = 3;
   bool store_paused = false;  // the store's state of the run is paused (not running)
@@ -44,6 +51,11 @@ struct RunContext {
   // left (a retry, also after a restart between two attempts); nullopt when none is left.
   std::optional<int> next_target() const;
   double eta_s() const;
+  // Whether the plan asks for a dark (white) reference before target `index`; `index` =
+  // the target count is the end of the run.
+  bool dark_due(int index) const;
+  bool white_due(int index) const;
+  const store::ReferenceMeasurement* stored_reference(std::string_view kind, int before) const;
   double elapsed_s() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }

@@ -501,7 +501,23 @@ void RunEngine::Impl::step_run() {
         fault("store: " + extended.error().message);
       return;
     }
-    if (!*extended) finish_run();
+    if (!*extended) {
+      // The run's end references; a device error there loses no sample: the run finishes,
+      // the error logged.
+      auto ended = end_references();
+      if (ended && !*ended) return;  // interrupted: again when the run goes on
+      if (!ended) {
+        log(spdlog::level::err, LogLine("end_reference_failed").add("error", ended.error().message),
+            run->info.id, std::nullopt);
+        Event e;
+        e.kind = "reference";
+        e.run = run->info.id;
+        e.message = "the run's end reference failed: " + ended.error().message;
+        e.data = {{"error", ended.error().message}};
+        publish(std::move(e));
+      }
+      finish_run();
+    }
     return;
   }
   const int index = *next;

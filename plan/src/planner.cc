@@ -193,10 +193,13 @@ Result<PlanSummary> Planner::plan(std::span<const Target> targets) const {
     at = to;
   }
   const std::size_t n = summary.order.size();
-  const auto refs = [n](std::size_t every) {
-    return 2 + (n > 0 && every > 0 ? (n - 1) / every : 0);
-  };
-  summary.references = refs(options_.dark_every) + refs(options_.white_every);
+  // As the engine measures them (docs/daemon.md, "References"): the dark one before the
+  // first target, before every dark_every-th and after the last; the white one before every
+  // white_every-th and after the last, none when white_every is 0.
+  const std::size_t dark_every = options_.dark_every, white_every = options_.white_every;
+  const std::size_t dark = n == 0 ? 0 : 2 + (dark_every > 0 ? (n - 1) / dark_every : 0);
+  const std::size_t white = n == 0 || white_every == 0 ? 0 : 1 + (n - 1) / white_every;
+  summary.references = dark + white;
   summary.exposure_s = static_cast<double>(n + summary.references) * options_.capture_s;
   summary.total_s = summary.motion_s + summary.settle_s + summary.exposure_s;
   summary.planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

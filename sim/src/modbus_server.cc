@@ -5,10 +5,9 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <spdlog/spdlog.h>
 #include <sys/socket.h>
 #include <unistd.h>
-
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -47,7 +46,8 @@ void send_due(std::vector<LateReply>& late, Send send) {
   std::stable_sort(late.begin(), late.end(),
                    [](const LateReply& a, const LateReply& b) { return a.due < b.due; });
   auto first_pending = late.begin();
-  while (first_pending != late.end() && first_pending->due <= now) send(*first_pending++);
+  while (first_pending != late.end() && first_pending->due <= now)
+    send(*first_pending++);
   late.erase(late.begin(), first_pending);
 }
 
@@ -75,11 +75,13 @@ int rtu_request_length(const std::vector<std::uint8_t>& buf) {
     case 0x03:
     case 0x04:
     case 0x06:
-    case 0x08: return 8;
+    case 0x08:
+      return 8;
     case 0x10:
       if (buf.size() < 7) return 0;
       return 9 + buf[6];
-    default: return -1;
+    default:
+      return -1;
   }
 }
 
@@ -89,14 +91,15 @@ std::uint16_t modbus_crc16(const std::uint8_t* data, std::size_t size) {
   std::uint16_t crc = 0xFFFF;
   for (std::size_t i = 0; i < size; ++i) {
     crc ^= data[i];
-    for (int b = 0; b < 8; ++b) crc = (crc & 1) ? static_cast<std::uint16_t>((crc >> 1) ^ 0xA001)
-                                                : static_cast<std::uint16_t>(crc >> 1);
+    for (int b = 0; b < 8; ++b)
+      crc = (crc & 1) ? static_cast<std::uint16_t>((crc >> 1) ^ 0xA001)
+                      : static_cast<std::uint16_t>(crc >> 1);
   }
   return crc;
 }
 
 Result<std::unique_ptr<ModbusServer>> ModbusServer::start_tcp(const std::string& host, int port,
-                                                               Units units) {
+                                                              Units units) {
   std::unique_ptr<ModbusServer> server(new ModbusServer());
   server->units_ = std::move(units);
   server->host_ = host;
@@ -142,7 +145,9 @@ const std::string& ModbusServer::rtu_path() const {
   return pty_ ? pty_->client_path() : kNone;
 }
 
-bool ModbusServer::listening() const { return pty_ != nullptr || listening_.load(); }
+bool ModbusServer::listening() const {
+  return pty_ != nullptr || listening_.load();
+}
 
 std::string ModbusServer::listen_error() const {
   std::lock_guard lock(listen_error_mutex_);
@@ -201,7 +206,8 @@ bool ModbusServer::listen_locked() {
 }
 
 void ModbusServer::tick_units() {
-  for (auto& [unit, device] : units_) device->tick();
+  for (auto& [unit, device] : units_)
+    device->tick();
 }
 
 ModbusServer::RandomFault ModbusServer::draw_random_fault() {
@@ -253,7 +259,8 @@ std::vector<std::uint8_t> ModbusServer::handle_pdu(int unit, const std::vector<s
       std::vector<std::uint16_t> regs(count);
       if (auto ex = device.read(address, count, regs.data())) return exception(ex);
       std::vector<std::uint8_t> out{fc, static_cast<std::uint8_t>(2 * count)};
-      for (auto r : regs) put16(out, r);
+      for (auto r : regs)
+        put16(out, r);
       return out;
     }
     case 0x06: {
@@ -271,11 +278,13 @@ std::vector<std::uint8_t> ModbusServer::handle_pdu(int unit, const std::vector<s
       if (count < 1 || count > 123 || bytes != 2 * count || pdu.size() != 6u + bytes)
         return exception(kExIllegalValue);
       std::vector<std::uint16_t> values(count);
-      for (std::size_t i = 0; i < count; ++i) values[i] = be16(&pdu[6 + 2 * i]);
+      for (std::size_t i = 0; i < count; ++i)
+        values[i] = be16(&pdu[6 + 2 * i]);
       if (auto ex = device.write(address, count, values.data())) return exception(ex);
       return {pdu.begin(), pdu.begin() + 5};
     }
-    default: return exception(kExIllegalFunction);
+    default:
+      return exception(kExIllegalFunction);
   }
 }
 
@@ -290,7 +299,8 @@ void ModbusServer::run_tcp() {
   std::vector<LateReply> late;
   auto close_all = [&] {
     late.clear();
-    for (auto& c : clients) ::close(c.fd);
+    for (auto& c : clients)
+      ::close(c.fd);
     stats_.connections_closed += clients.size();
     clients.clear();
   };
@@ -303,8 +313,7 @@ void ModbusServer::run_tcp() {
       listening_ = false;
       std::lock_guard lock(listen_error_mutex_);
       listen_error_.clear();  // not listening on purpose
-    } else if (!disconnected && listen_fd_ < 0 &&
-               std::chrono::steady_clock::now() >= next_listen) {
+    } else if (!disconnected && listen_fd_ < 0 && std::chrono::steady_clock::now() >= next_listen) {
       relisten();  // same port as before
       next_listen = std::chrono::steady_clock::now() + kRelistenPeriod;
     }
@@ -314,7 +323,8 @@ void ModbusServer::run_tcp() {
     fds.push_back({wake_pipe_[0], POLLIN, 0});
     if (listen_fd_ >= 0) fds.push_back({listen_fd_, POLLIN, 0});
     const std::size_t first_client = fds.size();
-    for (auto& c : clients) fds.push_back({c.fd, POLLIN, 0});
+    for (auto& c : clients)
+      fds.push_back({c.fd, POLLIN, 0});
     ::poll(fds.data(), fds.size(), poll_timeout_ms(late));
     tick_units();
     if (stopping_) break;
@@ -376,9 +386,9 @@ void ModbusServer::run_tcp() {
         frame.insert(frame.end(), reply.begin(), reply.end());
         if (fault == RandomFault::kLate) {
           ++stats_.late_replies;
-          late.push_back({std::chrono::steady_clock::now() +
-                              std::chrono::milliseconds(faults_.late_ms.load()),
-                          c.fd, std::move(frame)});
+          late.push_back(
+              {std::chrono::steady_clock::now() + std::chrono::milliseconds(faults_.late_ms.load()),
+               c.fd, std::move(frame)});
           continue;
         }
         if (!write_all(c.fd, frame.data(), frame.size(), FdKind::kSocket)) {
@@ -451,9 +461,9 @@ void ModbusServer::run_rtu() {
       out.push_back(static_cast<std::uint8_t>(out_crc >> 8));
       if (fault == RandomFault::kLate) {
         ++stats_.late_replies;
-        late.push_back({std::chrono::steady_clock::now() +
-                            std::chrono::milliseconds(faults_.late_ms.load()),
-                        fd, std::move(out)});
+        late.push_back(
+            {std::chrono::steady_clock::now() + std::chrono::milliseconds(faults_.late_ms.load()),
+             fd, std::move(out)});
         continue;
       }
       write_all(fd, out.data(), out.size());

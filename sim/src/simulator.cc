@@ -1,6 +1,7 @@
 #include "gonio/sim/simulator.h"
 
 #include <fcntl.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,7 +14,6 @@
 #include <mutex>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "camera_sim_options.h"
 #include "control_socket.h"
@@ -54,10 +54,10 @@ Result<AxisPhysics> axis_physics(const TomlTable& sim, const AxisEntry& entry,
   if (!axes) return make_error(axes.error());
   auto t = axes->table_or_empty(entry.name);
   if (!t) return make_error(t.error());
-  GONIO_TRY(t->expect_only({"power_on_deg", "max_velocity_dps", "max_accel_dps2",
-                            "homing_velocity_dps", "quick_stop_decel_dps2",
-                            "following_error_limit_deg", "limit_margin_deg", "servo_lag_s",
-                            "encoder_step_counts", "in_position_window_counts"}));
+  GONIO_TRY(
+      t->expect_only({"power_on_deg", "max_velocity_dps", "max_accel_dps2", "homing_velocity_dps",
+                      "quick_stop_decel_dps2", "following_error_limit_deg", "limit_margin_deg",
+                      "servo_lag_s", "encoder_step_counts", "in_position_window_counts"}));
   const double c = counts_per_degree;
   AxisPhysics p;
   auto get = [&](std::string_view key, double fallback, double lo, double hi, double* out,
@@ -69,8 +69,8 @@ Result<AxisPhysics> axis_physics(const TomlTable& sim, const AxisEntry& entry,
   };
   const double vmax = std::max(60.0, 2 * entry.motion.velocity_dps);
   const double amax = std::max(200.0, 2 * entry.motion.accel_dps2);
-  GONIO_TRY(get("power_on_deg", default_power_on_deg(entry.name), -1e4, 1e4,
-                &p.power_on_position, c));
+  GONIO_TRY(
+      get("power_on_deg", default_power_on_deg(entry.name), -1e4, 1e4, &p.power_on_position, c));
   GONIO_TRY(get("max_velocity_dps", vmax, 1e-3, 1e4, &p.max_velocity, c));
   GONIO_TRY(get("max_accel_dps2", amax, 1e-3, 1e6, &p.max_accel, c));
   GONIO_TRY(get("homing_velocity_dps", 10, 1e-3, 1e4, &p.homing_velocity, c));
@@ -92,8 +92,7 @@ Result<void> make_parent(const std::string& path) {
   const fs::path parent = fs::path(path).parent_path();
   if (!parent.empty()) fs::create_directories(parent, ec);
   if (ec)
-    return make_error(ErrorCode::kIo, "cannot create folder {}: {}", parent.string(),
-                      ec.message());
+    return make_error(ErrorCode::kIo, "cannot create folder {}: {}", parent.string(), ec.message());
   return {};
 }
 
@@ -125,9 +124,11 @@ std::vector<std::string_view> words_of(std::string_view line) {
   std::vector<std::string_view> words;
   std::size_t i = 0;
   while (i < line.size()) {
-    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i])))
+      ++i;
     const std::size_t start = i;
-    while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i])))
+      ++i;
     if (i > start) words.push_back(line.substr(start, i - start));
   }
   return words;
@@ -203,7 +204,8 @@ struct Simulator::Impl {
   }
   std::string axis_names() const {
     std::string names;
-    for (const SimAxis& a : axes) names += (names.empty() ? "" : ", ") + a.entry->name;
+    for (const SimAxis& a : axes)
+      names += (names.empty() ? "" : ", ") + a.entry->name;
     return names;
   }
 
@@ -363,8 +365,7 @@ std::string Simulator::Impl::control(const std::vector<std::string_view>& w) {
   if (w[0] == "zaber") {
     if (w.size() < 3) return "error: usage: zaber NAME delay MS|drop N|garble N|silent on|off";
     SimAxis* a = axis(w[1]);
-    if (a == nullptr || !a->zaber)
-      return fmt::format("error: no Zaber axis named '{}'", w[1]);
+    if (a == nullptr || !a->zaber) return fmt::format("error: no Zaber axis named '{}'", w[1]);
     return control_line_device(*a->zaber, fmt::format("zaber {}", w[1]), w, 2);
   }
   if (w[0] == "camera") return control_camera(w);
@@ -400,16 +401,21 @@ std::string Simulator::Impl::control_axis(const std::vector<std::string_view>& w
   }
   if (op == "limit" && w.size() == 4) {
     const auto deg = to_number(w[3]);
-    if (!deg) return fmt::format("error: axis {} limit: '{}' is not a number of degrees", w[1], w[3]);
+    if (!deg)
+      return fmt::format("error: axis {} limit: '{}' is not a number of degrees", w[1], w[3]);
     m.inject_limit_after(*deg * a->counts_per_degree);
     return fmt::format("ok limit switch {:+.3f}° from here", *deg);
   }
   if (op == "fault" && w.size() == 4) {
-    if (w[3] == "over_temperature") m.inject_fault(AxisFault::kOverTemperature);
-    else if (w[3] == "watchdog") m.inject_fault(AxisFault::kWatchdog);
+    if (w[3] == "over_temperature")
+      m.inject_fault(AxisFault::kOverTemperature);
+    else if (w[3] == "watchdog")
+      m.inject_fault(AxisFault::kWatchdog);
     else
-      return fmt::format("error: axis {} fault: unknown class '{}' (known: over_temperature, "
-                         "watchdog)", w[1], w[3]);
+      return fmt::format(
+          "error: axis {} fault: unknown class '{}' (known: over_temperature, "
+          "watchdog)",
+          w[1], w[3]);
     return fmt::format("ok fault {}", w[3]);
   }
   if (op == "stiction" && w.size() == 5) {
@@ -453,8 +459,7 @@ std::string Simulator::Impl::control_bus(const std::vector<std::string_view>& w)
   if (op == "random" && w.size() >= 4 && w.size() <= 6) {
     double percent = -1;
     const auto [end, ec] = std::from_chars(w[3].data(), w[3].data() + w[3].size(), percent);
-    if (ec != std::errc{} || end != w[3].data() + w[3].size() || !(percent >= 0) ||
-        percent > 50)
+    if (ec != std::errc{} || end != w[3].data() + w[3].size() || !(percent >= 0) || percent > 50)
       return fmt::format("error: bus {} random: '{}' is not a percentage in [0, 50]", w[1], w[3]);
     std::optional<int> late = f.late_ms.load();
     if (w.size() >= 5 && !(late = to_count(w[4])))
@@ -471,11 +476,16 @@ std::string Simulator::Impl::control_bus(const std::vector<std::string_view>& w)
   if (w.size() == 4) {
     const auto n = to_count(w[3]);
     if (!n) return fmt::format("error: bus {} {}: '{}' is not a count", w[1], op, w[3]);
-    if (op == "delay") f.delay_ms = *n;
-    else if (op == "drop") f.drop_next = *n;
-    else if (op == "bad_crc") f.bad_crc_next = *n;
-    else if (op == "exception") f.exception_next = *n;
-    else return fmt::format("error: bus {}: unknown operation '{}'", w[1], op);
+    if (op == "delay")
+      f.delay_ms = *n;
+    else if (op == "drop")
+      f.drop_next = *n;
+    else if (op == "bad_crc")
+      f.bad_crc_next = *n;
+    else if (op == "exception")
+      f.exception_next = *n;
+    else
+      return fmt::format("error: bus {}: unknown operation '{}'", w[1], op);
     return fmt::format("ok {} {}", op, *n);
   }
   return fmt::format("error: bus {}: unknown or malformed operation '{}'", w[1], op);
@@ -495,24 +505,31 @@ std::string Simulator::Impl::control_line_device(LineDevice& device, std::string
   }
   const auto n = to_count(w[at + 1]);
   if (!n) return fmt::format("error: {} {}: '{}' is not a count", what, op, w[at + 1]);
-  if (op == "delay") device.set_reply_delay(std::chrono::milliseconds(*n));
-  else if (op == "drop") device.drop_replies(*n);
-  else if (op == "garble") device.garble_replies(*n);
-  else return fmt::format("error: {}: unknown operation '{}'", what, op);
+  if (op == "delay")
+    device.set_reply_delay(std::chrono::milliseconds(*n));
+  else if (op == "drop")
+    device.drop_replies(*n);
+  else if (op == "garble")
+    device.garble_replies(*n);
+  else
+    return fmt::format("error: {}: unknown operation '{}'", what, op);
   return fmt::format("ok {} {}", op, *n);
 }
 
 std::string Simulator::Impl::light_status() {
-  return fmt::format("ok lamp={} shutter={} power_percent={:.1f} relative_output={:.6f} "
-                     "monitor_a={:.6e} errors={}",
-                     light->lamp_on() ? "on" : "off", light->shutter_open() ? "open" : "closed",
-                     light->power_percent(), light->relative_output(),
-                     light->monitor_current_noiseless(), light->error_count());
+  return fmt::format(
+      "ok lamp={} shutter={} power_percent={:.1f} relative_output={:.6f} "
+      "monitor_a={:.6e} errors={}",
+      light->lamp_on() ? "on" : "off", light->shutter_open() ? "open" : "closed",
+      light->power_percent(), light->relative_output(), light->monitor_current_noiseless(),
+      light->error_count());
 }
 
 Simulator::Simulator(std::unique_ptr<Impl> impl) : impl_(std::move(impl)), clock_(impl_->clock) {}
 
-Simulator::~Simulator() { stop(); }
+Simulator::~Simulator() {
+  stop();
+}
 
 void Simulator::stop() {
   if (!impl_) return;
@@ -532,7 +549,9 @@ void Simulator::stop() {
   }
 }
 
-std::vector<std::string> Simulator::endpoints() const { return impl_->endpoints; }
+std::vector<std::string> Simulator::endpoints() const {
+  return impl_->endpoints;
+}
 
 std::string Simulator::control(std::string_view line) {
   std::lock_guard lock(impl_->control_mutex);
@@ -577,9 +596,8 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
   for (const AxisEntry& entry : cfg.axes) {
     Impl::SimAxis a;
     a.entry = &entry;
-    a.counts_per_degree = entry.kind == AxisEntry::Kind::kModbus
-                              ? entry.modbus.counts_per_degree
-                              : entry.zaber.counts_per_degree;
+    a.counts_per_degree = entry.kind == AxisEntry::Kind::kModbus ? entry.modbus.counts_per_degree
+                                                                 : entry.zaber.counts_per_degree;
     auto physics = axis_physics(*sim, entry, a.counts_per_degree);
     if (!physics) return make_error(physics.error());
     a.model = std::make_unique<AxisModel>(impl->clock, *physics);
@@ -592,8 +610,7 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
         return make_error(ErrorCode::kInvalidArgument,
                           "{}: axes {} and {} both use Modbus unit {}: gonio-sim serves every "
                           "Modbus axis on one TCP server and one RTU line",
-                          cfg.origin, it->second.substr(0, it->second.find(',')), entry.name,
-                          unit);
+                          cfg.origin, it->second.substr(0, it->second.find(',')), entry.name, unit);
       unit_owner[unit] = fmt::format("{}, map {}, {}", entry.name, impl->maps.back()->name(),
                                      drivers::to_string(impl->maps.back()->profile()));
       a.modbus = std::make_unique<ModbusAxisDevice>(impl->maps.back(), *a.model, impl->clock);
@@ -649,10 +666,10 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
     std::string unit_list;
     for (const auto& [unit, name] : unit_owner)
       unit_list += fmt::format("{}{} ({})", unit_list.empty() ? "" : ", ", unit, name);
-    impl->endpoints.push_back(fmt::format("modbus-tcp: {}:{}, units {}", tcp_host,
-                                          impl->tcp->port(), unit_list));
-    impl->endpoints.push_back(fmt::format("modbus-rtu: {}, units {}", impl->rtu->describe(),
-                                          unit_list));
+    impl->endpoints.push_back(
+        fmt::format("modbus-tcp: {}:{}, units {}", tcp_host, impl->tcp->port(), unit_list));
+    impl->endpoints.push_back(
+        fmt::format("modbus-rtu: {}, units {}", impl->rtu->describe(), unit_list));
   }
 
   // The light source.
@@ -661,8 +678,10 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
     if (!light_table) return make_error(light_table.error());
     auto physics = parse_light_source_physics(*light_table);
     if (!physics) return make_error(physics.error());
-    if (options.seed) physics->seed = *options.seed;
-    else if (!light_table->contains("seed")) physics->seed = static_cast<std::uint64_t>(*seed);
+    if (options.seed)
+      physics->seed = *options.seed;
+    else if (!light_table->contains("seed"))
+      physics->seed = static_cast<std::uint64_t>(*seed);
     const std::string link = in_dir ? options.state_dir + "/light" : cfg.light->serial.path;
     GONIO_TRY(make_parent(link));
     auto pty = Pty::open(link);
@@ -673,8 +692,7 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
         impl->light_pty->master_fd(), impl->light_pty->client_path(), impl->clock, *physics,
         [keys] { return keys->next_monitor_reading(); });
     GONIO_TRY(impl->light->start());
-    impl->endpoints.push_back(fmt::format("light source: {} -> {}",
-                                          impl->light_pty->client_path(),
+    impl->endpoints.push_back(fmt::format("light source: {} -> {}", impl->light_pty->client_path(),
                                           impl->light_pty->slave_path()));
   }
 
@@ -703,15 +721,14 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
     }
   } else if (raw["sim"]["faults"]) {
     return make_error(ErrorCode::kInvalidArgument,
-                      "{}: sim.faults: must be an array of control commands",
-                      options.config_path);
+                      "{}: sim.faults: must be an array of control commands", options.config_path);
   }
 
   if (in_dir) {
     const std::string socket_path = options.state_dir + "/control.sock";
     Simulator* self = simulator.get();
-    auto control = ControlSocket::start(socket_path,
-                                        [self](std::string_view line) { return self->control(line); });
+    auto control = ControlSocket::start(
+        socket_path, [self](std::string_view line) { return self->control(line); });
     if (!control) return make_error(control.error());
     im.control_socket = std::move(*control);
     im.endpoints.push_back(fmt::format("control: {}", socket_path));
@@ -721,8 +738,7 @@ Result<std::unique_ptr<Simulator>> Simulator::start(const SimulatorOptions& opti
       timing->insert_or_assign("faces_simulator", true);
       timing->insert_or_assign("time_scale", scale);
     } else {
-      raw.insert_or_assign("timing",
-                           toml::table{{"faces_simulator", true}, {"time_scale", scale}});
+      raw.insert_or_assign("timing", toml::table{{"faces_simulator", true}, {"time_scale", scale}});
     }
     if (toml::table* buses = raw["bus"].as_table()) {
       for (auto&& [name, node] : *buses) {

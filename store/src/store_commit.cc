@@ -214,8 +214,8 @@ Result<void> store_target(Store::Impl& s, std::int64_t run, int target, const st
     if (!re) return tl::unexpected(std::move(re.error()));
     for (const ReferenceMeasurement& r : references) {
       if (r.kind != "dark" && r.kind != "white")
-        return make_error(ErrorCode::kInvalidArgument, "reference kind '{}' is neither dark nor white",
-                          r.kind);
+        return make_error(ErrorCode::kInvalidArgument,
+                          "reference kind '{}' is neither dark nor white", r.kind);
       re->reset();
       re->bind_all(run, r.kind, r.before_target, r.utc.empty() ? now : r.utc, r.summary);
       GONIO_TRY(re->run());

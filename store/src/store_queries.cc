@@ -405,7 +405,8 @@ Result<void> Store::add_reference(const ReferenceMeasurement& reference) {
     return make_error(ErrorCode::kInvalidArgument, "{}: run {}: reference before target {}",
                       impl_->path, reference.run, reference.before_target);
   auto seen = impl_->db.prepare(
-      "SELECT count(*) FROM reference_measurements WHERE run = ? AND kind = ? AND before_target = ?");
+      "SELECT count(*) FROM reference_measurements WHERE run = ? AND kind = ? AND before_target = "
+      "?");
   if (!seen) return tl::unexpected(std::move(seen.error()));
   seen->bind_all(reference.run, reference.kind, reference.before_target);
   GONIO_TRY(seen->step());

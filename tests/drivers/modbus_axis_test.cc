@@ -19,7 +19,8 @@ using Transport = ModbusSim::Transport;
 
 constexpr auto kWait = std::chrono::seconds(10);
 
-bool wait_status(drivers::ModbusAxis& axis, const std::function<bool(const drivers::AxisStatus&)>& f) {
+bool wait_status(drivers::ModbusAxis& axis,
+                 const std::function<bool(const drivers::AxisStatus&)>& f) {
   return wait_until(
       [&] {
         auto s = axis.status();

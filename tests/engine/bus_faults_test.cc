@@ -92,7 +92,8 @@ TEST_P(EngineBusFaults, SweepCompletesWithTheSamplesOfAFaultFreeSweep) {
   const long requests = count_of(faulty.bus_status, "requests");
   std::printf("%s: %ld requests, %ld late and %ld spoilt replies (%.1f %%); attempts per target:",
               c.name, requests, late, spoilt, 100.0 * double(late + spoilt) / double(requests));
-  for (int a : faulty.attempts) std::printf(" %d", a);
+  for (int a : faulty.attempts)
+    std::printf(" %d", a);
   std::printf("\n");
   // The faults happened: about 5 % of some 700 requests (how many depends on how often the
   // gantry polled), so some 35, of both kinds; fewer than 10 would be a 4σ event.

@@ -51,7 +51,8 @@ inline std::string sim_config(const TempDir& dir, const std::string& append = {}
       gonio::testing::read_file(gonio::testing::source_path("examples/ref4-sim.toml"));
   text = std::regex_replace(text, std::regex("warmup_s = 30.0"), "warmup_s = 0.01");
   text = std::regex_replace(text, std::regex("timeout_ms = 1000"), "timeout_ms = 60000");
-  for (const auto& [from, to] : edits) text = std::regex_replace(text, std::regex(from), to);
+  for (const auto& [from, to] : edits)
+    text = std::regex_replace(text, std::regex(from), to);
   text += append;
   const std::string path = dir.file("ref4-engine.toml");
   gonio::testing::write_file(path, text);

@@ -207,10 +207,10 @@ TEST(Planner, EveryPlannedMoveKeepsTheArmsApartAndTakesTheModelsTime) {
   }
   EXPECT_NEAR(summary->motion_s, motion, 1e-9 * motion);
   EXPECT_NEAR(summary->settle_s, settle, 1e-9 * settle);
-  // Exposure: (targets + references) × 0.5 s × 2 repeats; dark every 100 targets and white
-  // only at the start and end.
+  // Exposure: (targets + references) × 0.5 s × 2 repeats; dark before the first, every 100
+  // targets and after the last; no white (white_every 0).
   const std::size_t n = summary->order.size();
-  EXPECT_EQ(summary->references, (2 + (n - 1) / 100) + 2);
+  EXPECT_EQ(summary->references, 2 + (n - 1) / 100);
   EXPECT_NEAR(summary->exposure_s, static_cast<double>(n + summary->references) * 1.0, 1e-9);
   EXPECT_NEAR(summary->total_s, summary->motion_s + summary->settle_s + summary->exposure_s, 1e-9);
   std::printf("schedules: %zu opening-first, %zu predicted of %zu\n", opening_first, predicted, n);

@@ -11,8 +11,8 @@
 namespace gonio::store {
 namespace {
 
-using ::testing::HasSubstr;
 using gonio::testing::TempDir;
+using ::testing::HasSubstr;
 using testing::make_run_spec;
 using testing::test_options;
 
@@ -65,7 +65,7 @@ TEST(StoreReferences, StoredInOrderOncePerKindAndTarget) {
   EXPECT_EQ((*refs)[1].kind, "white");
   EXPECT_EQ((*refs)[1].before_target, 2);
   EXPECT_EQ((*refs)[2].summary, R"({"offset_dn": 16.02})");
-  EXPECT_EQ((*refs)[2].utc.size(), 24u) << (*refs)[2].utc;  // 2026-12-13T19:30:00.000Z
+  EXPECT_EQ((*refs)[2].utc.size(), 24u) << (*refs)[2].utc;          // 2026-12-13T19:30:00.000Z
   EXPECT_FALSE(s->add_reference(reference(run, "dark", 3, "{}")));  // a reader writes nothing
 }
 

@@ -21,13 +21,14 @@
 // another transaction's whole retry and back-off sequence. Retries and back-off stay
 // bounded per transaction.
 //
-// After a transient error other than a Modbus exception (a timeout, a bad CRC, a reply that
-// does not match) the exchange keeps the bus for one more response timeout and then flushes
-// what arrived: a late reply (to this attempt or an earlier one) is discarded rather than
-// read as the answer to the next request. RTU frames carry no transaction id, so this is the
-// only guard there for a reply of the same unit, function and length; it covers replies up to
-// twice the response timeout late. Modbus TCP's transaction id catches any later one
-// (libmodbus checks it), and the attempt is retried.
+// RTU: after a transient error other than a Modbus exception (a timeout, a bad CRC, a reply
+// that does not match) the exchange keeps the bus for one more response timeout and then
+// flushes what arrived: a late reply (to this attempt or an earlier one) is discarded rather
+// than read as the answer to the next request. RTU frames carry no transaction id, so this is
+// the only guard there for a reply of the same unit, function and length; it covers replies
+// up to twice the response timeout late. TCP: the transaction id catches a stale reply at
+// any delay (libmodbus checks it: "invalid data"); only then does the exchange drain and
+// flush the same way, and the attempt is retried.
 #pragma once
 
 #include <condition_variable>

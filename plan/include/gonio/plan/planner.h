@@ -47,8 +47,8 @@ struct PlannerOptions {
   double tilt_min_deg = -80;       // the tilt axis's soft limits
   double tilt_max_deg = 80;
   double capture_s = 0;  // exposure per target: capture.exposure_estimate_s × repeats
-  // Dark and white references: each measured at the start, after every this many
-  // targets and at the end (0: at the start and the end only).
+  // Dark references before the first target, before every dark_every-th and after the
+  // last; white ones before every white_every-th and after the last (0: none).
   std::size_t dark_every = 0;
   std::size_t white_every = 0;
   std::size_t neighbours = 10;  // candidate list length, ≥ 1
