@@ -39,9 +39,18 @@ struct Setting {
   std::vector<std::string> args;  // for the --fit-one child
 };
 
-std::vector<Setting> gonio_settings(bool all) {
+// The hand-written Jacobian's variants, for the models that have one (fitter_analytic.h).
+bool has_analytic_jacobian(const std::string& model) {
+  return model == "lambert+blinn_phong";
+}
+
+std::vector<Setting> gonio_settings(bool all, const std::string& model) {
   std::vector<Setting> s = {{"gonio", {}}};
   if (!all) return s;
+  if (has_analytic_jacobian(model)) {
+    s.push_back({"gonio, Jets (no hand-written Jacobian)", {"--jets"}});
+    s.push_back({"gonio, Ceres for the refinement on all samples", {"--ceres-refinement"}});
+  }
   s.push_back({"gonio, DENSE_QR throughout", {"--solver", "qr"}});
   s.push_back({"gonio, DENSE_NORMAL_CHOLESKY throughout", {"--solver", "cholesky"}});
   s.push_back({"gonio, no subsample for the starts", {"--start-subsample", "0"}});
@@ -318,6 +327,14 @@ void main_table_rows(Report& r, const Row& row) {
   if (row.scipy.ran || !row.scipy.error.empty()) r.line(cells(row.scipy, true));
 }
 
+// The material passes the --materials filter.
+bool selected(const FitBenchConfig& c, const Material& m) {
+  if (c.materials.empty()) return true;
+  return std::any_of(c.materials.begin(), c.materials.end(), [&](const std::string& w) {
+    return m.label.find(w) != std::string::npos || m.model.find(w) != std::string::npos;
+  });
+}
+
 bool fitted(const Outcome& o) {
   return o.ran && o.err.log_rmse < kSuccessLogRmse;
 }
@@ -358,6 +375,7 @@ int run(const FitBenchConfig& c) {
   main_table_header(r);
   std::vector<std::string> checks, floors;
   for (const Material& m : main_materials(c.quick)) {
+    if (!selected(c, m)) continue;
     auto model = brdf::make_model(m.model);
     if (!model) {
       std::fprintf(stderr, "%s\n", model.error().message.c_str());
@@ -372,7 +390,8 @@ int run(const FitBenchConfig& c) {
       }
       Row row{m, n, {}, {}};
       const bool largest = n == *std::max_element(c.sizes.begin(), c.sizes.end());
-      for (const Setting& s : gonio_settings(!c.quick && (largest || n >= 100000)))
+      for (const Setting& s :
+           gonio_settings(c.all_settings && !c.quick && (largest || n >= 100000), m.model))
         row.gonio.push_back(run_gonio(c, s, data_path, *model, samples));
       if (c.scipy) row.scipy = run_scipy(c, data_path, *model, samples);
       if (c.scipy && n == c.sizes.front()) {
@@ -422,6 +441,7 @@ int run(const FitBenchConfig& c) {
         "| scipy log-RMSE | scipy fit |");
     r.line("|---|---|---|---:|---:|---|---:|---:|---|");
     for (const Material& m : hard_materials(c.quick)) {
+      if (!selected(c, m)) continue;
       auto model = brdf::make_model(m.model);
       if (!model) return 1;
       std::fprintf(stderr, "hard: %s ...\n", m.label.c_str());
@@ -513,6 +533,7 @@ int fit_one(const FitOneConfig& c) {
   out << "\n";
   out << "termination " << s->termination << "\n";
   out << "iterations " << s->iterations << "\n";
+  out << "solver " << s->solver << "\n";
   out << fmt::format("final_cost {:.17g}\n", s->final_cost);
   out << fmt::format("t_read {:.6f}\n", std::chrono::duration<double>(t1 - t0).count());
   out << fmt::format("t_fit {:.6f}\n", std::chrono::duration<double>(t2 - t1).count());

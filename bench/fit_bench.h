@@ -25,6 +25,10 @@ struct FitBenchConfig {
   std::size_t hard_size = 10000;  // samples per hard material
   std::size_t held_out = 20000;   // held-out directions per material
   bool keep_data = false;
+  // Only the materials (main and hard) whose label or model contains one of these; empty:
+  // all. E.g. {"blinn"} runs glossy-blinn-phong and the two Blinn-Phong hard materials.
+  std::vector<std::string> materials;
+  bool all_settings = true;  // false: only gonio's defaults at every size (no variants)
 };
 
 // Runs the benchmark, prints the tables on stdout (progress on stderr) and writes them to

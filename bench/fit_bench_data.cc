@@ -88,18 +88,25 @@ void append_rows(const brdf::FitData& d, std::vector<double>* out) {
   }
 }
 
-brdf::FitData rows_to_data(const double* rows, std::size_t n) {
-  brdf::FitData d;
-  d.wi.resize(n);
-  d.wo.resize(n);
-  d.f.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double* r = rows + 7 * i;
-    d.wi[i] = {r[0], r[1], r[2]};
-    d.wo[i] = {r[3], r[4], r[5]};
-    d.f[i] = r[6];
+// n rows from f into a FitData, through a small buffer (no copy of the whole file in memory:
+// at 1.46e6 rows that copy alone is 82 MB of page faults).
+bool read_rows(std::FILE* f, std::size_t n, brdf::FitData* d) {
+  d->wi.resize(n);
+  d->wo.resize(n);
+  d->f.resize(n);
+  constexpr std::size_t kChunk = 4096;
+  std::vector<double> rows(7 * kChunk);
+  for (std::size_t at = 0; at < n; at += kChunk) {
+    const std::size_t m = std::min(kChunk, n - at);
+    if (std::fread(rows.data(), sizeof(double), 7 * m, f) != 7 * m) return false;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double* r = rows.data() + 7 * k;
+      d->wi[at + k] = {r[0], r[1], r[2]};
+      d->wo[at + k] = {r[3], r[4], r[5]};
+      d->f[at + k] = r[6];
+    }
   }
-  return d;
+  return true;
 }
 
 }  // namespace
@@ -141,12 +148,10 @@ Result<SampleSetPair> read_data_file(const std::string& path, bool with_held_out
       counts[1] > (1ULL << 32))
     return make_error(ErrorCode::kInvalidArgument, "{}: bad sample counts in the header", path);
   const std::size_t n = counts[0] + (with_held_out ? counts[1] : 0);
-  std::vector<double> rows(7 * n);
-  if (std::fread(rows.data(), sizeof(double), rows.size(), f.get()) != rows.size())
-    return make_error(ErrorCode::kInvalidArgument, "{}: truncated: {} rows expected", path, n);
   SampleSetPair out;
-  out.fit = rows_to_data(rows.data(), counts[0]);
-  if (with_held_out) out.held_out = rows_to_data(rows.data() + 7 * counts[0], counts[1]);
+  if (!read_rows(f.get(), counts[0], &out.fit) ||
+      (with_held_out && !read_rows(f.get(), counts[1], &out.held_out)))
+    return make_error(ErrorCode::kInvalidArgument, "{}: truncated: {} rows expected", path, n);
   return out;
 }
 

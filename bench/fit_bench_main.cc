@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--held-out", config.held_out, "held-out directions per material")
       ->capture_default_str();
   app.add_flag("--keep-data", config.keep_data, "keep the last data file");
+  app.add_option("--materials", config.materials,
+                 "only materials whose label or model contains one of these (e.g. blinn)");
+  app.add_flag("!--defaults-only", config.all_settings,
+               "only gonio's default settings, no variants at 10^5 and up");
 
   gonio::bench::FitOneConfig one;
   std::string loss = "log", solver = "auto";
@@ -45,10 +49,17 @@ int main(int argc, char** argv) {
   app.add_option("--refine", one.options.refine, "(child) starts refined")->needs(fit_one);
   app.add_option("--start-subsample", one.options.start_subsample, "(child) 0: off")
       ->needs(fit_one);
-  bool no_covariance = false;
+  bool no_covariance = false, jets = false, ceres_refinement = false;
   app.add_flag("--no-covariance", no_covariance, "(child) no standard errors")->needs(fit_one);
+  app.add_flag("--jets", jets, "(child) Jets for every model, no hand-written Jacobian")
+      ->needs(fit_one);
+  app.add_flag("--ceres-refinement", ceres_refinement,
+               "(child) Ceres, not the normal-equations LM, for the refinement on all samples")
+      ->needs(fit_one);
   CLI11_PARSE(app, argc, argv);
   one.options.compute_covariance = !no_covariance;
+  one.options.analytic_derivatives = !jets;
+  one.options.normal_equations_refinement = !ceres_refinement;
 
   if (*fit_one) {
     auto l = gonio::brdf::parse_fit_loss(loss);

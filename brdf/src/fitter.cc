@@ -9,8 +9,13 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <thread>
 
+#include "fitter_analytic.h"
+#include "fitter_normal_lm.h"
+#include "fitter_parallel.h"
+#include "fitter_residual.h"
 #include "fitter_starts.h"
 #include "gonio/brdf/jet.h"
 #include "gonio/brdf/parameter.h"
@@ -18,89 +23,24 @@
 namespace gonio::brdf {
 namespace {
 
+using internal::AnalyticModel;
+using internal::AnalyticResiduals;
 using internal::generate_starts;
 using internal::linear_scales;
+using internal::parallel_chunks;
+using internal::residual;
+using internal::sample_terms;
+using internal::SampleTerms;
+using internal::SampleTermsVector;
 using internal::solve_scales;
 using internal::subsample;
 
 using Clock = std::chrono::steady_clock;
 
-// The per-sample constants of a residual.
-struct SampleTerms {
-  double f;      // measurement
-  double scale;  // multiplies the raw residual: sqrt(weight) / σ-of-the-space
-  double cos_i;  // for kCosineL2
-  double log_f;  // log(ε + f), for kLog
-};
-
-template <typename T>
-T robustify(const T& r, RobustLoss robust, double delta) {
-  using std::abs;
-  using std::log;
-  using std::sqrt;
-  switch (robust) {
-    case RobustLoss::kNone:
-      return r;
-    case RobustLoss::kHuber: {
-      // ρ(s) = s for s ≤ δ², 2δ√s − δ² beyond: r' = sign(r) sqrt(2δ|r| − δ²).
-      if (abs(value_of(r)) <= delta) return r;
-      const T mag = sqrt(2.0 * delta * abs(r) - delta * delta);
-      return value_of(r) >= 0 ? mag : -mag;
-    }
-    case RobustLoss::kCauchy: {
-      // ρ(s) = δ² log(1 + s/δ²): r' = r sqrt(log1p(x)/x), x = r²/δ², with the series near 0
-      // so that the derivative at r = 0 is finite.
-      const T x = r * r / (delta * delta);
-      if (value_of(x) < 1e-6) return r * (1.0 - x / 4.0);
-      return r * sqrt(log(1.0 + x) / x);
-    }
-  }
-  return r;
-}
-
-template <typename T>
-T residual(const T& m, const SampleTerms& s, const FitOptions& o) {
-  using std::log;
-  T r(0.0);
-  switch (o.loss) {
-    case FitLoss::kLog:
-      r = (log(o.epsilon + m) - s.log_f) * s.scale;
-      break;
-    case FitLoss::kRelative:
-      r = (m - s.f) * (s.scale / (o.epsilon + s.f));
-      break;
-    case FitLoss::kCosineL2:
-      r = (m - s.f) * (s.scale * s.cos_i);
-      break;
-  }
-  return robustify(r, o.robust, o.robust_scale);
-}
-
-// Per-sample scale: sqrt(weight), divided by σ in the loss's space when σ is used.
-std::vector<SampleTerms> sample_terms(const FitData& d, const FitOptions& o) {
-  std::vector<SampleTerms> terms(d.size());
-  const bool sigma = o.use_sigma && !d.sigma.empty();
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    SampleTerms& t = terms[i];
-    t.f = d.f[i];
-    t.log_f = std::log(o.epsilon + d.f[i]);
-    t.cos_i = d.wi[i].z;
-    t.scale = d.weight.empty() ? 1.0 : std::sqrt(d.weight[i]);
-    if (sigma) {
-      double s = d.sigma[i];
-      if (o.loss == FitLoss::kLog) s /= (o.epsilon + d.f[i]);
-      if (o.loss == FitLoss::kRelative) s /= (o.epsilon + d.f[i]);
-      t.scale /= s;  // kCosineL2 also divides by cos θ_i in the residual's factor
-      if (o.loss == FitLoss::kCosineL2) t.scale /= std::max(t.cos_i, 1e-6);
-    }
-  }
-  return terms;
-}
-
 // Residuals of samples [begin, end) in unconstrained variables u.
 class BlockResidual {
  public:
-  BlockResidual(const Model& model, const FitData& data, const std::vector<SampleTerms>& terms,
+  BlockResidual(const Model& model, const FitData& data, const SampleTermsVector& terms,
                 const FitOptions& options, std::size_t begin, std::size_t end)
       : model_(model), data_(data), terms_(terms), options_(options), begin_(begin), end_(end) {}
 
@@ -137,7 +77,7 @@ class BlockResidual {
  private:
   const Model& model_;
   const FitData& data_;
-  const std::vector<SampleTerms>& terms_;
+  const SampleTermsVector& terms_;
   const FitOptions& options_;
   std::size_t begin_, end_;
 };
@@ -163,13 +103,38 @@ class BlockCost final : public ceres::CostFunction {
   BlockResidual residual_;
 };
 
-std::unique_ptr<ceres::CostFunction> make_block_cost(const Model& model, const FitData& d,
-                                                     const std::vector<SampleTerms>& terms,
-                                                     const FitOptions& o, std::size_t begin,
+// One data set as the fitter's passes see it: the samples, their residual terms and, for a
+// model with hand-written derivatives (fitter_analytic.h, FitOptions::analytic_derivatives),
+// the per-sample direction terms and that Jacobian. Not movable: the residuals refer to it.
+struct Pass {
+  Pass(const Model& model_, const FitData& d_, const FitOptions& o_, int threads_)
+      : model(model_), d(d_), o(o_), threads(threads_), terms(sample_terms(d_, o_, threads_)) {
+    if (!o.analytic_derivatives) return;
+    if (auto a = AnalyticModel::make(model)) analytic.emplace(model, *a, d, terms, o, threads);
+  }
+  Pass(const Pass&) = delete;
+  Pass& operator=(const Pass&) = delete;
+
+  // The model's value at sample i.
+  double value(const double* p, std::size_t i) const {
+    return analytic ? analytic->analytic().value(p, analytic->directions()[i])
+                    : model.eval(p, d.wi[i], d.wo[i]);
+  }
+
+  const Model& model;
+  const FitData& d;
+  const FitOptions& o;
+  int threads;
+  SampleTermsVector terms;
+  std::optional<AnalyticResiduals> analytic;
+};
+
+std::unique_ptr<ceres::CostFunction> make_block_cost(const Pass& pass, std::size_t begin,
                                                      std::size_t end) {
-  const int P = model.num_parameters();
+  if (pass.analytic) return internal::make_analytic_block_cost(*pass.analytic, begin, end);
+  const int P = pass.model.num_parameters();
   const int m = static_cast<int>(end - begin);
-  BlockResidual residual(model, d, terms, o, begin, end);
+  BlockResidual residual(pass.model, pass.d, pass.terms, pass.o, begin, end);
   if (P <= kJetStride) return std::make_unique<BlockCost>(residual, P, m);
   auto cost = std::make_unique<ceres::DynamicAutoDiffCostFunction<BlockResidual, kJetStride>>(
       new BlockResidual(residual));
@@ -191,14 +156,68 @@ std::vector<double> from_u(const Model& model, const std::vector<double>& u) {
   return p;
 }
 
-double cost_at(const Model& model, const std::vector<double>& p, const FitData& d,
-               const std::vector<SampleTerms>& terms, const FitOptions& o) {
-  double c = 0;
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    const double r = residual(model.eval(p.data(), d.wi[i], d.wo[i]), terms[i], o);
-    c += r * r;
-  }
+// ½ Σ r² at model parameters p, in parallel blocks summed in block order.
+double cost_at(const Pass& pass, const std::vector<double>& p) {
+  const std::size_t bs = static_cast<std::size_t>(pass.o.block_size);
+  std::vector<double> partial((pass.d.size() + bs - 1) / bs, 0.0);
+  parallel_chunks(pass.d.size(), bs, pass.threads,
+                  [&](std::size_t b, std::size_t begin, std::size_t end) {
+                    double c = 0;
+                    for (std::size_t i = begin; i < end; ++i) {
+                      const double r = residual(pass.value(p.data(), i), pass.terms[i], pass.o);
+                      c += r * r;
+                    }
+                    partial[b] = c;
+                  });
+  const double c = std::accumulate(partial.begin(), partial.end(), 0.0);
   return std::isfinite(c) ? 0.5 * c : HUGE_VAL;
+}
+
+// The metrics of evaluate_metrics over a pass, in parallel blocks summed in block order.
+FitMetrics metrics_of(const Pass& pass, const std::vector<double>& params) {
+  const FitData& d = pass.d;
+  const FitOptions& o = pass.o;
+  FitMetrics m;
+  m.n = d.size();
+  const std::size_t bs = static_cast<std::size_t>(o.block_size);
+  struct Sums {
+    double se = 0, sl = 0, cost = 0, max_rel = 0;
+  };
+  std::vector<Sums> partial((d.size() + bs - 1) / bs);
+  parallel_chunks(
+      d.size(), bs, pass.threads, [&](std::size_t b, std::size_t begin, std::size_t end) {
+        Sums s;
+        for (std::size_t i = begin; i < end; ++i) {
+          const double v = pass.value(params.data(), i);
+          s.se += (v - d.f[i]) * (v - d.f[i]);
+          const SampleTerms& t = pass.terms[i];
+          const double l = std::log(o.epsilon + std::max(v, 0.0)) - t.log_f;
+          s.sl += l * l;
+          s.max_rel = std::max(s.max_rel, std::abs(v - d.f[i]) / (o.epsilon + d.f[i]));
+          // The log loss's residual is l · w (the same log, not taken twice).
+          const double r = o.loss == FitLoss::kLog && v >= 0
+                               ? internal::robustify(l * t.scale, o.robust, o.robust_scale)
+                               : residual(v, t, o);
+          s.cost += 0.5 * r * r;
+        }
+        partial[b] = s;
+      });
+  double se = 0, sl = 0, cost = 0;
+  for (const Sums& s : partial) {
+    se += s.se;
+    sl += s.sl;
+    cost += s.cost;
+    m.max_rel_err = std::max(m.max_rel_err, s.max_rel);
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, d.size()));
+  m.rmse = std::sqrt(se / n);
+  m.log_rmse = std::sqrt(sl / n);
+  // The mean squared residual is floored at (1e-6)² (in residual units: 1e-6 in log space
+  // is a relative error of 1e-4 %), below any measurement's precision: two models that both
+  // fit exact data to rounding error must not be told apart by their rounding.
+  m.bic = n * std::log(std::max(2 * cost / n, 1e-12)) +
+          static_cast<double>(pass.model.num_parameters()) * std::log(n);
+  return m;
 }
 
 // The covariance (JᵀJ)⁻¹ of the fit in unconstrained variables u, as ceres::Covariance's
@@ -209,10 +228,11 @@ double cost_at(const Model& model, const std::vector<double>& p, const FitData& 
 // gives J's singular values and right singular vectors. For 10⁶ samples this costs one
 // Jacobian pass instead of a dense SVD of a 10⁶ × P matrix. Empty when rank-deficient or
 // not finite.
-std::vector<double> covariance_in_u(const Model& model, const FitData& d,
-                                    const std::vector<SampleTerms>& terms, const FitOptions& o,
-                                    const std::vector<double>& u, int threads) {
-  const int P = model.num_parameters();
+std::vector<double> covariance_in_u(const Pass& pass, const std::vector<double>& u) {
+  const FitData& d = pass.d;
+  const FitOptions& o = pass.o;
+  const int threads = pass.threads;
+  const int P = pass.model.num_parameters();
   const std::size_t bs = static_cast<std::size_t>(o.block_size);
   const std::size_t blocks = (d.size() + bs - 1) / bs;
   const std::size_t workers = std::clamp<std::size_t>(static_cast<std::size_t>(threads), 1, blocks);
@@ -226,7 +246,7 @@ std::vector<double> covariance_in_u(const Model& model, const FitData& d,
     for (std::size_t b = t; b < blocks; b += workers) {  // static: the result is reproducible
       const std::size_t begin = b * bs, end = std::min(d.size(), begin + bs);
       const auto m = static_cast<Eigen::Index>(end - begin);
-      const auto cost = make_block_cost(model, d, terms, o, begin, end);
+      const auto cost = make_block_cost(pass, begin, end);
       const double* params[] = {u.data()};
       double* jacobians[] = {jac.data()};
       if (!cost->Evaluate(params, res.data(), jacobians) || !jac.topRows(m).allFinite()) {
@@ -269,6 +289,7 @@ std::vector<double> covariance_in_u(const Model& model, const FitData& d,
 struct Solved {
   std::vector<double> u;
   ceres::Solver::Summary summary;
+  std::string solver;  // which solver ran, for FitSummary::solver
 };
 
 // Within 1 % of the parameter's value (or 1e-9 absolute) of a bound that the fit enforces as
@@ -298,19 +319,30 @@ bool in_domain(const Model& model, const Solved& solved) {
   return true;
 }
 
-Solved solve_from(const Model& model, const FitData& d, const std::vector<SampleTerms>& terms,
-                  const FitOptions& o, const std::vector<double>& start, int threads,
+Solved solve_from(const Pass& pass, const std::vector<double>& start,
                   bool all_of_subsampled = false, bool bounded = true) {
+  const Model& model = pass.model;
+  const FitData& d = pass.d;
+  const FitOptions& o = pass.o;
+  const int threads = pass.threads;
   Solved out;
   out.u = to_u(model, start);
+  const bool cholesky = o.linear_solver == FitLinearSolver::kDenseNormalCholesky ||
+                        (o.linear_solver == FitLinearSolver::kAuto && all_of_subsampled);
+  if (!bounded && cholesky && pass.analytic && o.normal_equations_refinement) {
+    // The unbounded refinement of the winner on all the samples: the normal equations
+    // accumulated block by block, no n × P Jacobian (fitter_normal_lm.h).
+    internal::solve_normal_lm(*pass.analytic, o, threads, &out.u, &out.summary);
+    out.solver = internal::kNormalLmName;
+    return out;
+  }
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
   const int P = model.num_parameters();
   for (std::size_t begin = 0; begin < d.size(); begin += static_cast<std::size_t>(o.block_size)) {
     const std::size_t end = std::min(d.size(), begin + static_cast<std::size_t>(o.block_size));
-    problem.AddResidualBlock(make_block_cost(model, d, terms, o, begin, end).release(), nullptr,
-                             out.u.data());
+    problem.AddResidualBlock(make_block_cost(pass, begin, end).release(), nullptr, out.u.data());
   }
   const auto& specs = model.parameters();
   // The valid domain as bounds in u: directly for identity parameters (scales, which must
@@ -330,8 +362,6 @@ Solved solve_from(const Model& model, const FitData& d, const std::vector<Sample
     }
   }
   ceres::Solver::Options so;
-  const bool cholesky = o.linear_solver == FitLinearSolver::kDenseNormalCholesky ||
-                        (o.linear_solver == FitLinearSolver::kAuto && all_of_subsampled);
   so.linear_solver_type = cholesky ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
   so.max_num_iterations = o.max_iterations;
   so.function_tolerance = o.function_tolerance;
@@ -340,6 +370,8 @@ Solved solve_from(const Model& model, const FitData& d, const std::vector<Sample
   so.num_threads = threads;
   so.logging_type = ceres::SILENT;
   ceres::Solve(so, &problem, &out.summary);
+  out.solver = fmt::format("Ceres {}, {}", ceres::LinearSolverTypeToString(so.linear_solver_type),
+                           pass.analytic ? "hand-written Jacobian" : "Jets");
   return out;
 }
 
@@ -351,6 +383,32 @@ std::string fmt_params(const Model& model, const std::vector<double>& p) {
 }
 
 }  // namespace
+
+namespace internal {
+
+SampleTermsVector sample_terms(const FitData& d, const FitOptions& o, int threads) {
+  SampleTermsVector terms(d.size());
+  const bool sigma = o.use_sigma && !d.sigma.empty();
+  parallel_chunks(d.size(), 1 << 14, threads, [&](std::size_t, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      SampleTerms& t = terms[i];
+      t.f = d.f[i];
+      t.log_f = std::log(o.epsilon + d.f[i]);
+      t.cos_i = d.wi[i].z;
+      t.scale = d.weight.empty() ? 1.0 : std::sqrt(d.weight[i]);
+      if (sigma) {
+        double s = d.sigma[i];
+        if (o.loss == FitLoss::kLog) s /= (o.epsilon + d.f[i]);
+        if (o.loss == FitLoss::kRelative) s /= (o.epsilon + d.f[i]);
+        t.scale /= s;  // kCosineL2 also divides by cos θ_i in the residual's factor
+        if (o.loss == FitLoss::kCosineL2) t.scale /= std::max(t.cos_i, 1e-6);
+      }
+    }
+  });
+  return terms;
+}
+
+}  // namespace internal
 
 std::string_view to_string(FitLoss loss) {
   switch (loss) {
@@ -429,28 +487,10 @@ Result<void> FitOptions::validate() const {
 
 FitMetrics evaluate_metrics(const Model& model, const std::vector<double>& params, const FitData& d,
                             const FitOptions& o) {
-  FitMetrics m;
-  m.n = d.size();
-  const auto terms = sample_terms(d, o);
-  double se = 0, sl = 0, cost = 0;
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    const double v = model.eval(params.data(), d.wi[i], d.wo[i]);
-    se += (v - d.f[i]) * (v - d.f[i]);
-    const double l = std::log(o.epsilon + std::max(v, 0.0)) - std::log(o.epsilon + d.f[i]);
-    sl += l * l;
-    m.max_rel_err = std::max(m.max_rel_err, std::abs(v - d.f[i]) / (o.epsilon + d.f[i]));
-    const double r = residual(v, terms[i], o);
-    cost += 0.5 * r * r;
-  }
-  const double n = static_cast<double>(std::max<std::size_t>(1, d.size()));
-  m.rmse = std::sqrt(se / n);
-  m.log_rmse = std::sqrt(sl / n);
-  // The mean squared residual is floored at (1e-6)² (in residual units: 1e-6 in log space
-  // is a relative error of 1e-4 %), below any measurement's precision: two models that both
-  // fit exact data to rounding error must not be told apart by their rounding.
-  m.bic = n * std::log(std::max(2 * cost / n, 1e-12)) +
-          static_cast<double>(model.num_parameters()) * std::log(n);
-  return m;
+  FitOptions jets = o;
+  jets.analytic_derivatives = false;  // one pass: the direction terms would not pay
+  const Pass pass(model, d, jets, 1);
+  return metrics_of(pass, params);
 }
 
 Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o) {
@@ -486,7 +526,7 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
   const int threads = o.threads > 0
                           ? o.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const auto terms = sample_terms(d, o);
+  const Pass all(model, d, o, threads);
   const std::vector<int> scales = linear_scales(model);
   // The multi-start search runs on `ds`: all the data, or a subset of a large set.
   const bool subsampled =
@@ -494,8 +534,9 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
   const FitData sub =
       subsampled ? subsample(d, static_cast<std::size_t>(o.start_subsample)) : FitData{};
   const FitData& ds = subsampled ? sub : d;
-  const auto sub_terms = subsampled ? sample_terms(ds, o) : std::vector<SampleTerms>{};
-  const std::vector<SampleTerms>& ts = subsampled ? sub_terms : terms;
+  std::optional<Pass> sub_pass;
+  if (subsampled) sub_pass.emplace(model, sub, o, threads);
+  const Pass& ps = subsampled ? *sub_pass : all;
 
   // Starts, each with its scales solved from the data; the best are refined.
   FitSummary out;
@@ -509,13 +550,16 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
     starts.push_back(o.initial);
   } else {
     starts = generate_starts(model, scales, o.starts);
+    const internal::SampleValue value = [&ps](const double* q, std::size_t i) {
+      return ps.value(q, i);
+    };
     for (auto& p : starts)
-      solve_scales(model, scales, &p, ds, o);
+      solve_scales(model, scales, &p, ds, o, value);
   }
   for (const auto& p : starts) {
     FitStart s;
     s.initial = p;
-    s.initial_cost = cost_at(model, p, ds, ts, o);
+    s.initial_cost = cost_at(ps, p);
     out.starts.push_back(std::move(s));
   }
   std::vector<std::size_t> order(out.starts.size());
@@ -527,10 +571,11 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
       std::min<std::size_t>(order.size(), static_cast<std::size_t>(o.refine));
   std::size_t best = order[0];
   ceres::Solver::Summary best_summary;
+  std::string best_solver;
   double best_cost = HUGE_VAL;
   for (std::size_t k = 0; k < refine; ++k) {
     FitStart& s = out.starts[order[k]];
-    Solved solved = solve_from(model, ds, ts, o, s.initial, threads);
+    Solved solved = solve_from(ps, s.initial);
     s.final = from_u(model, solved.u);
     s.final_cost = solved.summary.final_cost;
     s.refined = true;
@@ -540,6 +585,7 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
       best_cost = s.final_cost;
       best = order[k];
       best_summary = solved.summary;
+      best_solver = solved.solver;
     }
   }
   if (!std::isfinite(best_cost))
@@ -560,10 +606,10 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
       clear = clear && !near_bound(model.parameters()[j], win.final[j]);
     Solved solved;
     if (clear) {
-      solved = solve_from(model, d, terms, o, win.final, threads, true, false);
+      solved = solve_from(all, win.final, true, false);
       if (!in_domain(model, solved)) solved = Solved{};
     }
-    if (solved.u.empty()) solved = solve_from(model, d, terms, o, win.final, threads, true);
+    if (solved.u.empty()) solved = solve_from(all, win.final, true);
     const bool usable = solved.summary.termination_type == ceres::CONVERGENCE ||
                         solved.summary.termination_type == ceres::NO_CONVERGENCE;
     if (!usable || !std::isfinite(solved.summary.final_cost))
@@ -571,15 +617,18 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
                         "fit of {}: the refinement on all {} samples failed: {}", model.name(),
                         d.size(), solved.summary.message);
     best_summary = solved.summary;
+    best_solver =
+        fmt::format("{} on the subset, {} on all the samples", best_solver, solved.solver);
     out.params = from_u(model, solved.u);
     out.iterations += static_cast<int>(best_summary.iterations.size());
-    out.initial_cost = cost_at(model, win.initial, d, terms, o);
+    out.initial_cost = cost_at(all, win.initial);
     out.final_cost = best_summary.final_cost;
   }
   model.canonicalize(out.params.data());
   out.termination = ceres::TerminationTypeToString(best_summary.termination_type);
   out.usable = true;
   out.message = best_summary.message;
+  out.solver = best_solver;
 
   // Multimodality: a refined start at a different BRDF within 10 % of the best cost.
   for (const FitStart& s : out.starts) {
@@ -605,12 +654,12 @@ Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o
   }
 
   out.degeneracies = model.degeneracies(out.params.data());
-  out.metrics = evaluate_metrics(model, out.params, d, o);
+  out.metrics = metrics_of(all, out.params);
   out.stderrs.assign(static_cast<std::size_t>(P), 0.0);
   if (o.compute_covariance) {
     // The covariance in u, then to model parameters through the transforms' derivatives.
     std::vector<double> u = to_u(model, out.params);
-    const std::vector<double> cu = covariance_in_u(model, d, terms, o, u, threads);
+    const std::vector<double> cu = covariance_in_u(all, u);
     if (!cu.empty()) {
       const bool with_sigma = o.use_sigma && !d.sigma.empty();
       const double dof = static_cast<double>(d.size()) - P;
@@ -665,7 +714,8 @@ std::string FitSummary::full_report() const {
                    to_string(options.loss), options.epsilon, to_string(options.robust),
                    options.robust_scale, options.use_sigma ? "used when given" : "ignored",
                    starts.size(), options.refine);
-  s += "Ceres: " + message + "\n";
+  s += "solver: " + (solver.empty() ? std::string("Ceres") : solver) + "\n";
+  s += "termination: " + message + "\n";
   for (std::size_t k = 0; k < starts.size(); ++k) {
     const FitStart& st = starts[k];
     s += fmt::format("start {:>3}: initial cost {:.6g}", k, st.initial_cost);

@@ -108,7 +108,10 @@ std::vector<int> linear_scales(const Model& model) {
 // Sets the linear scales of `p` from the data (weighted relative least squares on a
 // subsample), keeping the other parameters.
 void solve_scales(const Model& model, const std::vector<int>& scales, std::vector<double>* p,
-                  const FitData& d, const FitOptions& o) {
+                  const FitData& d, const FitOptions& o, const SampleValue& value) {
+  auto eval = [&](const double* q, std::size_t i) {
+    return value ? value(q, i) : model.eval(q, d.wi[i], d.wo[i]);
+  };
   std::vector<int> cols;
   for (int s : scales)
     if (s >= 0) cols.push_back(s);
@@ -121,15 +124,16 @@ void solve_scales(const Model& model, const std::vector<int>& scales, std::vecto
   std::vector<double> q = *p;
   for (int s : cols)
     q[static_cast<std::size_t>(s)] = 0;
+  std::vector<double> e = q;
   for (std::size_t r = 0, i = 0; i < d.size(); i += stride, ++r) {
     const double w = 1.0 / (o.epsilon + d.f[i]);
-    const double rest = model.eval(q.data(), d.wi[i], d.wo[i]);
+    const double rest = eval(q.data(), i);
     b(static_cast<Eigen::Index>(r)) = w * (d.f[i] - rest);
     for (std::size_t k = 0; k < cols.size(); ++k) {
-      std::vector<double> e = q;
-      e[static_cast<std::size_t>(cols[k])] = 1;
+      e[static_cast<std::size_t>(cols[k])] = 1;  // q with this one scale at 1
       A(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) =
-          w * (model.eval(e.data(), d.wi[i], d.wo[i]) - rest);
+          w * (eval(e.data(), i) - rest);
+      e[static_cast<std::size_t>(cols[k])] = 0;
     }
   }
   const Eigen::VectorXd x = nnls(A, b);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "gonio/brdf/fitter.h"
@@ -15,10 +16,15 @@ namespace gonio::brdf::internal {
 // it doubles the component everywhere, zero makes it vanish), or −1.
 std::vector<int> linear_scales(const Model& model);
 
+// The model's value at parameters p and sample i of the data at hand (the hand-written path's
+// evaluation, which gives the same values as Model::eval from per-sample direction terms).
+using SampleValue = std::function<double(const double* p, std::size_t i)>;
+
 // Sets the linear scales of `p` from the data (weighted relative least squares on a
-// subsample of at most 4000 rows, non-negative), keeping the other parameters.
+// subsample of at most 4000 rows, non-negative), keeping the other parameters. The model is
+// evaluated through `value` when given, Model::eval otherwise.
 void solve_scales(const Model& model, const std::vector<int>& scales, std::vector<double>* p,
-                  const FitData& d, const FitOptions& o);
+                  const FitData& d, const FitOptions& o, const SampleValue& value = {});
 
 // `count` starting points: the nonlinear parameters spread over their domains,
 // deterministically (the first at the defaults).

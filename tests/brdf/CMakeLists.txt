@@ -27,3 +27,9 @@ gonio_add_test(brdf_model_selection_test SOURCES model_selection_test.cc LABEL u
 # Exports of a fit: MERL tables, Mitsuba 3 and pbrt-v4 materials.
 gonio_add_test(brdf_material_export_test SOURCES material_export_test.cc LABEL unit
                DEPS gonio::brdf pugixml::pugixml)
+
+# The fitter's hand-written Jacobian (checked by ceres::GradientChecker and against the Jets)
+# and its normal-equations Levenberg-Marquardt (against Ceres); internal headers of brdf/src.
+gonio_add_test(brdf_fitter_analytic_test SOURCES fitter_analytic_test.cc LABEL unit
+               DEPS gonio::brdf)
+target_include_directories(brdf_fitter_analytic_test PRIVATE ${PROJECT_SOURCE_DIR}/brdf/src)

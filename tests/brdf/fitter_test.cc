@@ -18,7 +18,9 @@ using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
 
-Vec3<double> mirror(const Vec3<double>& w) { return {-w.x, -w.y, w.z}; }
+Vec3<double> mirror(const Vec3<double>& w) {
+  return {-w.x, -w.y, w.z};
+}
 
 Vec3<double> normalized(Vec3<double> v) {
   const double n = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
@@ -62,8 +64,8 @@ Model model(std::string_view name) {
 void expect_params_near(const FitSummary& s, const std::vector<double>& truth, double rel) {
   ASSERT_EQ(s.params.size(), truth.size());
   for (std::size_t j = 0; j < truth.size(); ++j)
-    EXPECT_NEAR(s.params[j], truth[j], rel * std::abs(truth[j]) + 1e-12)
-        << s.names[j] << "\n" << s.full_report();
+    EXPECT_NEAR(s.params[j], truth[j], rel * std::abs(truth[j]) + 1e-12) << s.names[j] << "\n"
+                                                                         << s.full_report();
 }
 
 TEST(Fitter, LambertIsFittedExactlyWithAStandardError) {
@@ -174,7 +176,8 @@ TEST(Fitter, ARobustLossKeepsTheFitThroughGrossOutliers) {
   const std::vector<double> truth = {0.3, 0.6, 0.2};
   FitData d = synthetic(m, truth, 4000, 0.4, 0.2);
   std::mt19937_64 rng(3);
-  for (std::size_t i = 0; i < d.size(); i += 20) d.f[i] *= (rng() % 2 ? 10.0 : 0.05);  // 5 %
+  for (std::size_t i = 0; i < d.size(); i += 20)
+    d.f[i] *= (rng() % 2 ? 10.0 : 0.05);  // 5 %
   FitOptions plain;
   auto bad = fit(m, d, plain);
   ASSERT_TRUE(bad) << bad.error().message;
@@ -264,6 +267,9 @@ TEST(Fitter, ReportsSayWhatHappened) {
   const std::string full = s->full_report();
   EXPECT_THAT(full, HasSubstr("loss log"));
   EXPECT_THAT(full, HasSubstr("refined to"));
+  // Lambert + GGX has no hand-written Jacobian: the Jets of its template, with Ceres.
+  EXPECT_EQ(s->solver, "Ceres DENSE_QR, Jets");
+  EXPECT_THAT(full, HasSubstr("solver: Ceres DENSE_QR, Jets"));
 }
 
 }  // namespace

@@ -8,7 +8,13 @@
 // Ceres residual block each, so Ceres's per-block overhead is paid once per block), with
 // automatic derivatives (one pass of the models' Jet evaluation per block for models of
 // up to kJetStride parameters, ceres::DynamicAutoDiffCostFunction beyond) and Ceres's
-// threads over the blocks:
+// threads over the blocks. Sums of Lambert and Blinn-Phong components have hand-written
+// derivatives instead (brdf/src/fitter_analytic.h, checked by ceres::GradientChecker in
+// tests/brdf/fitter_analytic_test.cc), with what depends on the directions computed once a
+// fit; the refinement of a subsampled fit's winner on all the samples then runs as gonio's
+// own Levenberg-Marquardt on the P × P normal equations, accumulated block by block in
+// parallel (brdf/src/fitter_normal_lm.h, Ceres's trust-region rules). FitSummary::solver
+// says which ran. The losses:
 //   kLog       r = w (log(ε + m) − log(ε + f))          Löw et al. 2012; ALTA's log option
 //   kRelative  r = w (m − f) / (ε + f)
 //   kCosineL2  r = w (m − f) cos θ_i                     Ngan, Durand, Matusik 2005
@@ -90,6 +96,15 @@ struct FitOptions {
   double parameter_tolerance = 1e-12;
   bool compute_covariance = true;
   FitLinearSolver linear_solver = FitLinearSolver::kAuto;
+  // Hand-written Jacobians where the fitter has them (sums of Lambert and Blinn-Phong
+  // components; brdf/src/fitter_analytic.h), the Jets of the model's template otherwise.
+  // false: the Jets for every model (the reference).
+  bool analytic_derivatives = true;
+  // With a hand-written Jacobian, the unbounded Cholesky refinement of a subsampled fit's
+  // winner on all the samples runs as gonio's own Levenberg-Marquardt on the P × P normal
+  // equations, accumulated block by block in parallel (Ceres 2.1's trust-region rules,
+  // brdf/src/fitter_normal_lm.h) instead of Ceres on the n × P Jacobian. false: Ceres.
+  bool normal_equations_refinement = true;
   // Optional starting point in model parameters (all of them); replaces the generated
   // starts when not empty.
   std::vector<double> initial;
@@ -129,6 +144,9 @@ struct FitSummary {
   std::string termination;  // Ceres's, e.g. "CONVERGENCE"
   bool usable = false;      // Ceres ended in CONVERGENCE or NO_CONVERGENCE with a finite cost
   std::string message;
+  // Which solver and derivatives ran, e.g. "Ceres DENSE_QR, Jets" (on the subset, then on
+  // all the samples when subsampled).
+  std::string solver;
   int iterations = 0;       // of the winning start (on the subset, then on all the data)
   bool subsampled = false;  // the starts ran on a subset (FitOptions::start_subsample)
   double time_s = 0;        // the whole fit, all starts

@@ -1,0 +1,289 @@
+#include "fitter_analytic.h"
+
+#include <cmath>
+#include <utility>
+
+#include "fitter_parallel.h"
+#include "gonio/brdf/internal/math.h"
+#include "gonio/brdf/parameter.h"
+
+namespace gonio::brdf::internal {
+
+std::optional<AnalyticModel> AnalyticModel::make(const Model& model) {
+  if (model.num_parameters() > kMaxAnalyticParameters) return std::nullopt;
+  AnalyticModel a;
+  a.num_parameters_ = model.num_parameters();
+  for (int c = 0; c < model.num_components(); ++c) {
+    const Component& comp = model.component(c);
+    if (comp.name() == "lambert" && comp.num_parameters() == 1)
+      a.terms_.push_back({Kind::kLambert, model.offset(c)});
+    else if (comp.name() == "blinn_phong" && comp.num_parameters() == 2)
+      a.terms_.push_back({Kind::kBlinnPhong, model.offset(c)});
+    else
+      return std::nullopt;
+  }
+  a.lambert_blinn_phong_ = a.terms_.size() == 2 && a.terms_[0].kind == Kind::kLambert &&
+                           a.terms_[1].kind == Kind::kBlinnPhong && a.terms_[1].offset == 1;
+  return a;
+}
+
+UninitializedVector<DirectionTerms> AnalyticModel::direction_terms(const FitData& d,
+                                                                   int threads) const {
+  UninitializedVector<DirectionTerms> out(d.size());
+  parallel_chunks(d.size(), 1 << 14, threads, [&](std::size_t, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec3<double>& wi = d.wi[i];
+      const Vec3<double>& wo = d.wo[i];
+      DirectionTerms& t = out[i];
+      t.above = above_horizon(wi, wo) ? 1.0 : 0.0;
+      // As BlinnPhong::eval (blinn_phong.h).
+      const Vec3<double> h = wi + wo;
+      t.sin2_h = t.above > 0 ? (h.x * h.x + h.y * h.y) / dot(h, h) : 0.0;
+      t.log1m = log1m_over(t.sin2_h);
+    }
+  });
+  return out;
+}
+
+namespace {
+
+// Lambert + Blinn-Phong, p = (ρ, k_s, n), as the generic loop below computes it (and as the
+// templates do: 0 + ρ/π, then the lobe).
+inline double lbp_value(const double* p, const DirectionTerms& t) {
+  if (!(t.above > 0)) return 0.0;
+  const double lobe = exp_clamped(0.5 * p[2] * t.sin2_h * t.log1m);
+  return (0.0 + p[0] * kInvPi) + p[1] * (p[2] + 8.0) * (0.125 * kInvPi) * lobe;
+}
+
+inline double lbp_value_and_gradient(const double* p, const DirectionTerms& t, double* g) {
+  if (!(t.above > 0)) {
+    g[0] = g[1] = g[2] = 0.0;
+    return 0.0;
+  }
+  const double ks = p[1], n = p[2];
+  const double half = 0.5 * t.sin2_h * t.log1m;
+  const double x = 0.5 * n * t.sin2_h * t.log1m;
+  const double lobe = exp_clamped(x);
+  const double dlobe = (x < kMinExponent || x > kMaxExponent) ? 0.0 : lobe * half;
+  constexpr double c = 0.125 * kInvPi;
+  g[0] = kInvPi;
+  g[1] = (n + 8.0) * c * lobe;
+  g[2] = ks * c * (lobe + (n + 8.0) * dlobe);
+  return (0.0 + p[0] * kInvPi) + ks * (n + 8.0) * c * lobe;
+}
+
+}  // namespace
+
+double AnalyticModel::value(const double* p, const DirectionTerms& t) const {
+  if (lambert_blinn_phong_) return lbp_value(p, t);
+  if (!(t.above > 0)) return 0.0;
+  double total = 0.0;
+  for (const Term& term : terms_) {
+    const double* q = p + term.offset;
+    switch (term.kind) {
+      case Kind::kLambert:
+        total += q[0] * kInvPi;
+        break;
+      case Kind::kBlinnPhong: {
+        const double lobe = exp_clamped(0.5 * q[1] * t.sin2_h * t.log1m);
+        total += q[0] * (q[1] + 8.0) * (0.125 * kInvPi) * lobe;
+        break;
+      }
+    }
+  }
+  return total;
+}
+
+double AnalyticModel::value_and_gradient(const double* p, const DirectionTerms& t,
+                                         double* dm_dp) const {
+  if (lambert_blinn_phong_) return lbp_value_and_gradient(p, t, dm_dp);
+  for (int j = 0; j < num_parameters_; ++j)
+    dm_dp[j] = 0.0;
+  if (!(t.above > 0)) return 0.0;
+  double total = 0.0;
+  for (const Term& term : terms_) {
+    const double* q = p + term.offset;
+    double* g = dm_dp + term.offset;
+    switch (term.kind) {
+      case Kind::kLambert:
+        total += q[0] * kInvPi;
+        g[0] = kInvPi;
+        break;
+      case Kind::kBlinnPhong: {
+        const double ks = q[0], n = q[1];
+        const double x = 0.5 * n * t.sin2_h * t.log1m;
+        const double lobe = exp_clamped(x);
+        // d lobe / dn = lobe · ½ sin²θ_h log1m inside the clamp, 0 where it is clamped.
+        const double dlobe =
+            (x < kMinExponent || x > kMaxExponent) ? 0.0 : lobe * (0.5 * t.sin2_h * t.log1m);
+        const double c = 0.125 * kInvPi;
+        total += ks * (n + 8.0) * c * lobe;
+        g[0] = (n + 8.0) * c * lobe;
+        g[1] = ks * c * (lobe + (n + 8.0) * dlobe);
+        break;
+      }
+    }
+  }
+  return total;
+}
+
+AnalyticResiduals::AnalyticResiduals(const Model& model, AnalyticModel analytic,
+                                     const FitData& data, const SampleTermsVector& terms,
+                                     const FitOptions& options, int threads)
+    : model_(model), analytic_(std::move(analytic)), terms_(terms), options_(options) {
+  directions_ = analytic_.direction_terms(data, threads);
+}
+
+void AnalyticResiduals::parameters(const double* u, double* p, double* dp_du) const {
+  using Jet1 = ceres::Jet<double, 1>;
+  const auto& specs = model_.parameters();
+  for (std::size_t j = 0; j < specs.size(); ++j) {
+    switch (specs[j].transform) {
+      case Transform::kIdentity:
+        p[j] = u[j];
+        dp_du[j] = 1.0;
+        break;
+      case Transform::kLog:
+        p[j] = std::exp(u[j]);
+        dp_du[j] = p[j];
+        break;
+      case Transform::kLogistic: {
+        const Jet1 v = from_unconstrained(specs[j], Jet1(u[j], 0));
+        p[j] = v.a;
+        dp_du[j] = v.v[0];
+        break;
+      }
+    }
+  }
+}
+
+void AnalyticResiduals::evaluate(const double* u, std::size_t begin, std::size_t end, double* r,
+                                 double* jac) const {
+  const int P = num_parameters();
+  double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters], g[kMaxAnalyticParameters];
+  parameters(u, p, dp);
+  for (std::size_t i = begin; i < end; ++i) {
+    if (jac == nullptr) {
+      r[i - begin] = residual(analytic_.value(p, directions_[i]), terms_[i], options_);
+      continue;
+    }
+    const double m = analytic_.value_and_gradient(p, directions_[i], g);
+    double slope = 0;
+    r[i - begin] = residual_and_slope(m, terms_[i], options_, &slope);
+    double* row = jac + (i - begin) * static_cast<std::size_t>(P);
+    for (int j = 0; j < P; ++j)
+      row[j] = slope * g[j] * dp[j];
+  }
+}
+
+namespace {
+
+// The normal equations of samples [begin, end) of Lambert + Blinn-Phong, with the residual
+// of the plain log loss inline when kPlainLog (FitLoss::kLog, no robust loss).
+template <bool kPlainLog>
+double lbp_normal_equations(const double* p, const double* dp, const DirectionTerms* dirs,
+                            const SampleTerms* terms, const FitOptions& o, std::size_t begin,
+                            std::size_t end, double* jtj, double* jtr) {
+  constexpr int P = 3;
+  double cost = 0, a[P][P] = {}, b[P] = {};
+  for (std::size_t i = begin; i < end; ++i) {
+    double g[P];
+    const double m = lbp_value_and_gradient(p, dirs[i], g);
+    const SampleTerms& s = terms[i];
+    double r, slope;
+    if constexpr (kPlainLog) {
+      r = (std::log(o.epsilon + m) - s.log_f) * s.scale;
+      slope = s.scale / (o.epsilon + m);
+    } else {
+      r = residual_and_slope(m, s, o, &slope);
+    }
+    cost += r * r;
+    for (int j = 0; j < P; ++j)
+      g[j] *= slope * dp[j];
+    for (int j = 0; j < P; ++j) {
+      b[j] += g[j] * r;
+      for (int k = j; k < P; ++k)
+        a[j][k] += g[j] * g[k];
+    }
+  }
+  for (int j = 0; j < P; ++j) {
+    jtr[j] += b[j];
+    for (int k = j; k < P; ++k)
+      jtj[j + k * P] += a[j][k];
+  }
+  for (int j = 0; j < P; ++j)
+    for (int k = j + 1; k < P; ++k)
+      jtj[k + j * P] = jtj[j + k * P];
+  return 0.5 * cost;
+}
+
+}  // namespace
+
+double AnalyticResiduals::normal_equations(const double* u, std::size_t begin, std::size_t end,
+                                           double* jtj, double* jtr) const {
+  const int P = num_parameters();
+  if (analytic_.is_lambert_blinn_phong() && jtj != nullptr) {
+    double p[3], dp[3];
+    parameters(u, p, dp);
+    const bool plain_log = options_.loss == FitLoss::kLog && options_.robust == RobustLoss::kNone;
+    return plain_log ? lbp_normal_equations<true>(p, dp, directions_.data(), terms_.data(),
+                                                  options_, begin, end, jtj, jtr)
+                     : lbp_normal_equations<false>(p, dp, directions_.data(), terms_.data(),
+                                                   options_, begin, end, jtj, jtr);
+  }
+  double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters], g[kMaxAnalyticParameters];
+  parameters(u, p, dp);
+  double cost = 0;
+  if (jtj == nullptr) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const double r = residual(analytic_.value(p, directions_[i]), terms_[i], options_);
+      cost += r * r;
+    }
+    return 0.5 * cost;
+  }
+  for (std::size_t i = begin; i < end; ++i) {
+    const double m = analytic_.value_and_gradient(p, directions_[i], g);
+    double slope = 0;
+    const double r = residual_and_slope(m, terms_[i], options_, &slope);
+    cost += r * r;
+    for (int j = 0; j < P; ++j)
+      g[j] *= slope * dp[j];
+    for (int a = 0; a < P; ++a) {
+      jtr[a] += g[a] * r;
+      for (int b = a; b < P; ++b)
+        jtj[a + b * P] += g[a] * g[b];
+    }
+  }
+  for (int a = 0; a < P; ++a)
+    for (int b = a + 1; b < P; ++b)
+      jtj[b + a * P] = jtj[a + b * P];
+  return 0.5 * cost;
+}
+
+namespace {
+
+class AnalyticBlockCost final : public ceres::CostFunction {
+ public:
+  AnalyticBlockCost(const AnalyticResiduals& residuals, std::size_t begin, std::size_t end)
+      : residuals_(residuals), begin_(begin), end_(end) {
+    mutable_parameter_block_sizes()->push_back(residuals.num_parameters());
+    set_num_residuals(static_cast<int>(end - begin));
+  }
+  bool Evaluate(double const* const* u, double* r, double** jacobians) const override {
+    residuals_.evaluate(u[0], begin_, end_, r, jacobians != nullptr ? jacobians[0] : nullptr);
+    return true;
+  }
+
+ private:
+  const AnalyticResiduals& residuals_;
+  std::size_t begin_, end_;
+};
+
+}  // namespace
+
+std::unique_ptr<ceres::CostFunction> make_analytic_block_cost(const AnalyticResiduals& residuals,
+                                                              std::size_t begin, std::size_t end) {
+  return std::make_unique<AnalyticBlockCost>(residuals, begin, end);
+}
+
+}  // namespace gonio::brdf::internal

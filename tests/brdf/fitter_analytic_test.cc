@@ -1,0 +1,474 @@
+// The fitter's hand-written Jacobian for Lambert + Blinn-Phong (brdf/src/fitter_analytic.h)
+// and its own normal-equations Levenberg-Marquardt (brdf/src/fitter_normal_lm.h):
+// ceres::GradientChecker on hard parameter points (n = 10⁴, grazing directions, every loss,
+// with and without σ and weights, robust losses), the Jets of the model's template as the
+// reference (values bit-identical, derivatives to rounding), the LM against Ceres on the
+// same problem, and whole fits on either path to the same answer.
+#include "fitter_analytic.h"
+
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
+#include <glog/logging.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fitter_normal_lm.h"
+#include "fitter_residual.h"
+#include "gonio/brdf/factory.h"
+#include "gonio/brdf/fitter.h"
+#include "gonio/brdf/half_difference.h"
+#include "gonio/brdf/parameter.h"
+
+namespace gonio::brdf {
+namespace {
+
+using internal::AnalyticModel;
+using internal::AnalyticResiduals;
+using ::testing::HasSubstr;
+
+constexpr double kPi = std::numbers::pi;
+
+Model model(std::string_view name) {
+  auto m = make_model(name);
+  EXPECT_TRUE(m) << m.error().message;
+  return *m;
+}
+
+std::vector<double> to_u(const Model& m, const std::vector<double>& p) {
+  std::vector<double> u(p.size());
+  for (std::size_t j = 0; j < p.size(); ++j)
+    u[j] = to_unconstrained(m.parameters()[j], p[j]);
+  return u;
+}
+
+// Directions where the lobe of exponent n matters: half vectors at n sin²θ_h / 2 from 0 (the
+// peak) to 6 (e^−6 of it), difference angles from 5° to theta_d_max (89.4°: both directions
+// grazing), and with `broad` a few pairs far from the peak; measurements off the model by a
+// few per cent.
+FitData lobe_data(const Model& m, const std::vector<double>& p, double theta_d_max_deg, bool sigma,
+                  bool weight, bool broad = true, std::uint64_t seed = 3) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  FitData d;
+  const double n = p[2];
+  const double ts[] = {0.0, 0.05, 0.3, 1.0, 2.5, 6.0};
+  for (double t : ts) {
+    for (int k = 0; k < 4; ++k) {
+      HalfDifference hd;
+      hd.theta_h = std::asin(std::min(1.0, std::sqrt(2 * t / std::max(n, 1.0))));
+      hd.phi_h = 2 * kPi * u(rng);
+      hd.theta_d = (5.0 + (theta_d_max_deg - 5.0) * (k / 3.0)) * kPi / 180;
+      hd.phi_d = kPi / 2 + 0.3 * (u(rng) - 0.5);  // keeps both directions above the horizon
+      const auto [wi, wo] = from_half_difference(hd);
+      if (!(wi.z > 0 && wo.z > 0)) continue;
+      d.wi.push_back(wi);
+      d.wo.push_back(wo);
+    }
+  }
+  for (int k = 0; k < 6 && broad; ++k) {  // where only the diffuse term is seen for large n
+    d.wi.push_back(direction_from_angles_deg(10 + 12 * k, 30 * k));
+    d.wo.push_back(direction_from_angles_deg(70 - 10 * k, 200 + 25 * k));
+  }
+  for (std::size_t i = 0; i < d.wi.size(); ++i) {
+    // Off by 2 % to 6 % either way, so that no residual is near 0 (nor, with the robust
+    // scales below, near the robust losses' kink).
+    const double off = (u(rng) < 0.5 ? -1 : 1) * (0.02 + 0.04 * u(rng));
+    const double f = m.eval(p.data(), d.wi[i], d.wo[i]) * (1 + off);
+    d.f.push_back(f);
+    if (sigma) d.sigma.push_back(0.01 * f + 1e-4);
+    if (weight) d.weight.push_back(0.5 + 1.5 * u(rng));
+  }
+  return d;
+}
+
+struct Point {
+  std::string name;
+  std::vector<double> params;  // ρ, k_s, n
+  double theta_d_max_deg;
+};
+
+const std::vector<Point>& points() {
+  static const std::vector<Point> p = {
+      {"plastic n=200", {0.25, 0.4, 200}, 60},       {"mirror-like n=1e4", {0.02, 0.8, 1e4}, 60},
+      {"n=1e4 to 89.4 deg", {0.05, 0.6, 1e4}, 89.4}, {"broad n=2, grazing", {0.5, 0.05, 2}, 89.4},
+      {"dark diffuse n=5e5", {1e-3, 1.0, 5e5}, 80},
+  };
+  return p;
+}
+
+struct LossCase {
+  FitLoss loss;
+  RobustLoss robust;
+  bool sigma, weight;
+};
+
+std::string describe(const LossCase& c) {
+  return std::string(to_string(c.loss)) + ", robust " + std::string(to_string(c.robust)) +
+         (c.sigma ? ", sigma" : "") + (c.weight ? ", weights" : "");
+}
+
+std::vector<LossCase> loss_cases() {
+  std::vector<LossCase> out;
+  for (FitLoss loss : {FitLoss::kLog, FitLoss::kRelative, FitLoss::kCosineL2})
+    for (bool sigma : {false, true})
+      for (bool weight : {false, true})
+        out.push_back({loss, RobustLoss::kNone, sigma, weight});
+  out.push_back({FitLoss::kLog, RobustLoss::kHuber, false, false});
+  out.push_back({FitLoss::kLog, RobustLoss::kCauchy, true, false});
+  out.push_back({FitLoss::kRelative, RobustLoss::kHuber, false, true});
+  return out;
+}
+
+// Ridders' differences from a first step of 10⁻⁵ of the parameter instead of Ceres's 10⁻²:
+// the robust losses are C¹ but not C² where |r| = δ, and with σ the residuals are a hundred δ,
+// where the Cauchy residual turns within 10⁻⁴ of log n; a first step across either spoils
+// the extrapolation (2.31 for 2.42 at a Huber residual of 1.009 δ; 2.9 for 24.0 with
+// Cauchy). Plain central differences of 10⁻⁶ and 10⁻⁸ agree with the hand-written values.
+ceres::NumericDiffOptions numeric_options() {
+  ceres::NumericDiffOptions o;
+  o.ridders_relative_initial_step_size = 1e-5;
+  return o;
+}
+
+TEST(FitterAnalytic, OnlySumsOfLambertAndBlinnPhongHaveIt) {
+  EXPECT_TRUE(AnalyticModel::make(model("lambert+blinn_phong")));
+  EXPECT_TRUE(AnalyticModel::make(model("lambert+blinn_phong")).value().is_lambert_blinn_phong());
+  EXPECT_TRUE(AnalyticModel::make(model("blinn_phong")));
+  EXPECT_FALSE(AnalyticModel::make(model("blinn_phong")).value().is_lambert_blinn_phong());
+  EXPECT_TRUE(AnalyticModel::make(model("lambert+blinn_phong+blinn_phong")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+beckmann")));
+  EXPECT_FALSE(AnalyticModel::make(model("phong")));
+}
+
+// ceres::GradientChecker (Ridders' extrapolated differences) on every parameter point and
+// loss: the hand-written Jacobian in u = (ρ, k_s, log n). On the lobe's directions only: far
+// from the peak a lobe of 10⁻¹² of the diffuse term has derivatives that finite differences
+// cannot resolve (relative errors of 10⁻⁴ to 1 against the exact ones), so those directions
+// are checked against the Jets below instead.
+TEST(FitterAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
+  const Model m = model("lambert+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  ASSERT_TRUE(analytic);
+  int probes = 0;
+  for (const Point& pt : points()) {
+    for (const LossCase& lc : loss_cases()) {
+      const FitData d = lobe_data(m, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight, false);
+      FitOptions o;
+      o.loss = lc.loss;
+      o.robust = lc.robust;
+      // The robust losses' outer branches, a quarter of the smallest residual.
+      o.robust_scale = lc.sigma ? 0.5 : 0.005;
+      const auto terms = internal::sample_terms(d, o, 1);
+      const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+      const auto cost = internal::make_analytic_block_cost(res, 0, d.size());
+      const std::vector<const ceres::Manifold*>* manifolds = nullptr;
+      const ceres::GradientChecker checker(cost.get(), manifolds, numeric_options());
+      // The probe at the truth and off it (other lobe widths), the robust losses at the
+      // truth only, where the residuals are known to be clear of their kink.
+      for (double shift : {0.0, 0.3, -0.5}) {
+        if (lc.robust != RobustLoss::kNone && shift != 0.0) continue;
+        std::vector<double> p = pt.params;
+        p[2] *= std::exp(shift);
+        p[1] *= 1 + 0.2 * shift;
+        const std::vector<double> u = to_u(m, p);
+        const double* params[] = {u.data()};
+        ceres::GradientChecker::ProbeResults results;
+        EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
+            << pt.name << ", " << describe(lc) << ", shift " << shift << ": worst relative "
+            << results.maximum_relative_error << "\n"
+            << results.error_log;
+        ++probes;
+      }
+    }
+  }
+  EXPECT_EQ(probes, 5 * (12 * 3 + 3));
+}
+
+// A deliberately wrong Jacobian (the n-derivative without its (n + 8) · dL/dn term) is
+// caught at the same precision: the check can fail.
+TEST(FitterAnalytic, GradientCheckerRejectsAWrongJacobian) {
+  const Model m = model("lambert+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  const Point& pt = points()[1];
+  const FitData d = lobe_data(m, pt.params, pt.theta_d_max_deg, false, false, false);
+  FitOptions o;
+  const auto terms = internal::sample_terms(d, o, 1);
+  const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+  class Wrong final : public ceres::CostFunction {
+   public:
+    explicit Wrong(const AnalyticResiduals& r, std::size_t n) : r_(r), n_(n) {
+      mutable_parameter_block_sizes()->push_back(3);
+      set_num_residuals(static_cast<int>(n));
+    }
+    bool Evaluate(double const* const* u, double* r, double** jac) const override {
+      r_.evaluate(u[0], 0, n_, r, jac ? jac[0] : nullptr);
+      if (jac && jac[0])
+        for (std::size_t i = 0; i < n_; ++i)
+          jac[0][3 * i + 2] *= 0.5;
+      return true;
+    }
+
+   private:
+    const AnalyticResiduals& r_;
+    std::size_t n_;
+  } wrong(res, d.size());
+  const std::vector<const ceres::Manifold*>* manifolds = nullptr;
+  const ceres::GradientChecker checker(&wrong, manifolds, numeric_options());
+  const std::vector<double> u = to_u(m, pt.params);
+  const double* params[] = {u.data()};
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_FALSE(checker.Probe(params, 1e-6, &results));
+  EXPECT_GT(results.maximum_relative_error, 0.1);
+}
+
+// The Jets of the model's template are the reference: the same residual values to the
+// last bit, the same derivatives to rounding, on every point and loss, and at directions on
+// the horizon (a zero model with zero derivatives).
+TEST(FitterAnalytic, AgreesWithTheJetsOfTheTemplate) {
+  const Model m = model("lambert+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  using J = ceres::Jet<double, 4>;
+  double worst = 0;
+  int compared = 0;
+  for (const Point& pt : points()) {
+    for (const LossCase& lc : loss_cases()) {
+      FitData d = lobe_data(m, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight);
+      // On the horizon: ω_o with z = 0, and ω_i with z = 0.
+      d.wi.push_back(direction_from_angles_deg(30, 0));
+      d.wo.push_back({-1, 0, 0});
+      d.wi.push_back({0, 1, 0});
+      d.wo.push_back(direction_from_angles_deg(40, 90));
+      for (int k = 0; k < 2; ++k) {
+        d.f.push_back(0.1);
+        if (lc.sigma) d.sigma.push_back(0.01);
+        if (lc.weight) d.weight.push_back(1.0);
+      }
+      FitOptions o;
+      o.loss = lc.loss;
+      o.robust = lc.robust;
+      o.robust_scale = lc.sigma ? 0.5 : 0.005;
+      const auto terms = internal::sample_terms(d, o, 1);
+      const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+      const std::vector<double> u = to_u(m, pt.params);
+      std::vector<double> r(d.size()), jac(3 * d.size());
+      res.evaluate(u.data(), 0, d.size(), r.data(), jac.data());
+      J pj[3];
+      for (int j = 0; j < 3; ++j)
+        pj[j] = from_unconstrained(m.parameters()[static_cast<std::size_t>(j)], J(u[j], j));
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        const J ref = internal::residual(m.eval(pj, d.wi[i], d.wo[i]), terms[i], o);
+        ASSERT_EQ(r[i], ref.a) << pt.name << ", " << describe(lc) << ", sample " << i;
+        ++compared;
+        for (int j = 0; j < 3; ++j) {
+          const double a = jac[3 * i + static_cast<std::size_t>(j)], b = ref.v[j];
+          const double err = std::abs(a - b) / (std::abs(b) + 1e-300);
+          if (b != 0 || a != 0) worst = std::max(worst, err);
+          EXPECT_LE(err, 1e-11) << pt.name << ", " << describe(lc) << ", sample " << i
+                                << ", parameter " << j << ": " << a << " against " << b;
+        }
+      }
+      // The horizon samples: the model is zero and so are its derivatives.
+      for (std::size_t i = d.size() - 2; i < d.size(); ++i)
+        for (int j = 0; j < 3; ++j)
+          EXPECT_EQ(jac[3 * i + static_cast<std::size_t>(j)], 0.0);
+    }
+  }
+  EXPECT_LT(worst, 1e-11);
+  EXPECT_GT(compared, 5 * 15 * 25);  // up to 24 lobe directions, 6 broad, 2 on the horizon
+}
+
+// The generic form (any sum of the two components) against the template, in double.
+TEST(FitterAnalytic, GenericSumsGiveTheTemplatesValues) {
+  const Model m = model("lambert+blinn_phong+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  ASSERT_TRUE(analytic);
+  const std::vector<double> p = {0.2, 0.3, 50, 0.5, 3000};
+  FitData d = lobe_data(model("lambert+blinn_phong"), {0.2, 0.5, 3000}, 85, false, false);
+  const auto dirs = analytic->direction_terms(d, 2);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    EXPECT_EQ(analytic->value(p.data(), dirs[i]), m.eval(p.data(), d.wi[i], d.wo[i]));
+    double g[5];
+    EXPECT_EQ(analytic->value_and_gradient(p.data(), dirs[i], g),
+              m.eval(p.data(), d.wi[i], d.wo[i]));
+    // ∂m/∂k_s of each lobe is its value over k_s.
+    const std::vector<double> only1 = {0, 1, 50, 0, 3000}, only2 = {0, 0, 50, 1, 3000};
+    EXPECT_NEAR(g[1], m.eval(only1.data(), d.wi[i], d.wo[i]), 1e-12 * (1 + std::abs(g[1])));
+    EXPECT_NEAR(g[3], m.eval(only2.data(), d.wi[i], d.wo[i]), 1e-12 * (1 + std::abs(g[3])));
+  }
+}
+
+// Synthetic Lambert + Blinn-Phong data as gonio-bench-fit draws it: half uniform, half near
+// the mirror direction, 1 % log-normal noise.
+FitData bench_like(const Model& m, const std::vector<double>& p, std::size_t n,
+                   double theta_max_deg = 85, bool sigma = false) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  FitData d;
+  const double tmax = theta_max_deg * kPi / 180;
+  while (d.size() < n) {
+    const Vec3<double> wi =
+        direction_from_angles(std::acos(1 - u(rng) * (1 - std::cos(tmax))), 2 * kPi * u(rng));
+    Vec3<double> wo;
+    if (u(rng) < 0.5) {
+      HalfDifference hd = to_half_difference(wi, {-wi.x, -wi.y, wi.z});
+      hd.theta_h += std::exp(std::log(0.05) + u(rng) * std::log(20 / 0.05)) * kPi / 180 / 2;
+      wo = from_half_difference(hd).second;
+    } else {
+      wo = direction_from_angles(std::acos(1 - u(rng) * (1 - std::cos(tmax))), 2 * kPi * u(rng));
+    }
+    if (!(wo.z > std::cos(tmax)) || !(wi.z > std::cos(tmax))) continue;
+    d.wi.push_back(wi);
+    d.wo.push_back(wo);
+    const double f = m.eval(p.data(), wi, wo) * std::exp(0.01 * g(rng));
+    d.f.push_back(f);
+    if (sigma) d.sigma.push_back(0.01 * f);
+  }
+  return d;
+}
+
+// The own LM and Ceres (unbounded, DENSE_NORMAL_CHOLESKY, the same cost function) from the
+// same start: the same iterations, termination and optimum.
+TEST(FitterNormalLm, FollowsCeresIterationForIteration) {
+  // Ceres logs each candidate step with a negative model (a NaN residual: a rejected step,
+  // for it and for the LM alike); the test counts those steps instead.
+  FLAGS_minloglevel = google::GLOG_ERROR;
+  const Model m = model("lambert+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  int rejected = 0;
+  for (const auto& [truth, start] :
+       std::vector<std::pair<std::vector<double>, std::vector<double>>>{
+           {{0.25, 0.4, 200}, {0.2, 0.5, 150}},
+           {{0.02, 0.8, 1e4}, {0.03, 0.5, 5e3}},
+           {{0.3, 0.3, 20}, {0.1, 1.0, 60}}}) {
+    const FitData d = bench_like(m, truth, 20000);
+    FitOptions o;
+    const auto terms = internal::sample_terms(d, o, 2);
+    const AnalyticResiduals res(m, *analytic, d, terms, o, 2);
+
+    std::vector<double> u_lm = to_u(m, start);
+    ceres::Solver::Summary lm;
+    internal::solve_normal_lm(res, o, 2, &u_lm, &lm);
+
+    std::vector<double> u_ceres = to_u(m, start);
+    ceres::Problem problem;
+    for (std::size_t b = 0; b < d.size(); b += 1024)
+      problem.AddResidualBlock(
+          internal::make_analytic_block_cost(res, b, std::min(d.size(), b + 1024)).release(),
+          nullptr, u_ceres.data());
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    so.max_num_iterations = o.max_iterations;
+    so.function_tolerance = o.function_tolerance;
+    so.gradient_tolerance = o.gradient_tolerance;
+    so.parameter_tolerance = o.parameter_tolerance;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary cs;
+    ceres::Solve(so, &problem, &cs);
+
+    SCOPED_TRACE(::testing::Message() << "truth n = " << truth[2] << "\nCeres: " << cs.BriefReport()
+                                      << "\nLM: " << lm.message);
+    for (const ceres::IterationSummary& it : cs.iterations)
+      rejected += it.step_is_successful ? 0 : 1;
+    EXPECT_EQ(lm.termination_type, cs.termination_type);
+    EXPECT_EQ(lm.iterations.size(), cs.iterations.size());
+    EXPECT_EQ(lm.message.substr(0, 20), cs.message.substr(0, 20));
+    EXPECT_NEAR(lm.initial_cost, cs.initial_cost, 1e-12 * cs.initial_cost);
+    EXPECT_NEAR(lm.final_cost, cs.final_cost, 1e-12 * cs.final_cost);
+    const std::size_t k = std::min(lm.iterations.size(), cs.iterations.size());
+    for (std::size_t i = 0; i < k; ++i) {
+      EXPECT_NEAR(lm.iterations[i].cost, cs.iterations[i].cost, 1e-9 * cs.iterations[i].cost)
+          << "iteration " << i;
+      EXPECT_EQ(lm.iterations[i].step_is_successful, cs.iterations[i].step_is_successful)
+          << "iteration " << i;
+    }
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(u_lm[static_cast<std::size_t>(j)], u_ceres[static_cast<std::size_t>(j)],
+                  1e-8 * (1 + std::abs(u_ceres[static_cast<std::size_t>(j)])));
+  }
+  FLAGS_minloglevel = google::GLOG_INFO;
+  EXPECT_GT(rejected, 0);  // the rejected-step path ran and matched
+}
+
+TEST(FitterNormalLm, SaysWhenItRanOutOfIterations) {
+  const Model m = model("lambert+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  const FitData d = bench_like(m, {0.25, 0.4, 200}, 5000);
+  FitOptions o;
+  o.max_iterations = 2;
+  const auto terms = internal::sample_terms(d, o, 1);
+  const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+  std::vector<double> u = to_u(m, {0.05, 2.0, 20});
+  ceres::Solver::Summary s;
+  internal::solve_normal_lm(res, o, 1, &u, &s);
+  EXPECT_EQ(s.termination_type, ceres::NO_CONVERGENCE);
+  EXPECT_THAT(s.message, HasSubstr("Maximum number of iterations reached"));
+  EXPECT_EQ(s.iterations.size(), 3u);  // iteration 0 and two more
+  EXPECT_LT(s.final_cost, s.initial_cost);
+}
+
+TEST(FitterNormalLm, FailsOnANonFiniteStart) {
+  const Model m = model("lambert+blinn_phong");
+  const auto analytic = AnalyticModel::make(m);
+  const FitData d = bench_like(m, {0.25, 0.4, 200}, 2000);
+  FitOptions o;
+  const auto terms = internal::sample_terms(d, o, 1);
+  const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+  std::vector<double> u = {-5.0, -5.0, 1.0};  // a negative model: log(ε + m) is NaN
+  ceres::Solver::Summary s;
+  internal::solve_normal_lm(res, o, 1, &u, &s);
+  EXPECT_EQ(s.termination_type, ceres::FAILURE);
+  EXPECT_THAT(s.message, HasSubstr("evaluation failed"));
+}
+
+// Whole fits of 20 000 samples (the subset path): hand-written Jacobian with the own LM,
+// hand-written Jacobian with Ceres, and the Jets with Ceres reach the same optimum, the same
+// standard errors, and say which solver ran.
+TEST(FitterAnalytic, FitsGiveTheSameAnswerOnEveryPath) {
+  const Model m = model("lambert+blinn_phong");
+  for (const auto& [truth, theta_max, sigma] :
+       std::vector<std::tuple<std::vector<double>, double, bool>>{
+           {{0.25, 0.4, 200}, 85, false},
+           {{0.02, 0.8, 1e4}, 85, true},
+           {{0.05, 0.6, 1e4}, 89.5, false}}) {
+    const FitData d = bench_like(m, truth, 20000, theta_max, sigma);
+    FitOptions fast;
+    FitOptions ceres_refine;
+    ceres_refine.normal_equations_refinement = false;
+    FitOptions jets;
+    jets.analytic_derivatives = false;
+    const auto a = fit(m, d, fast);
+    const auto b = fit(m, d, ceres_refine);
+    const auto c = fit(m, d, jets);
+    ASSERT_TRUE(a && b && c);
+    SCOPED_TRACE(::testing::Message() << "truth n = " << truth[2] << "\n" << a->full_report());
+    EXPECT_THAT(a->solver, HasSubstr("normal-equations Levenberg-Marquardt"));
+    EXPECT_THAT(a->solver, HasSubstr("hand-written Jacobian"));
+    EXPECT_THAT(b->solver, HasSubstr("Ceres DENSE_NORMAL_CHOLESKY, hand-written Jacobian on all"));
+    EXPECT_THAT(c->solver, HasSubstr("Jets on all"));
+    EXPECT_EQ(a->termination, "CONVERGENCE");
+    EXPECT_EQ(b->termination, "CONVERGENCE");
+    EXPECT_TRUE(a->covariance_ok && c->covariance_ok);
+    EXPECT_NEAR(a->final_cost, c->final_cost, 1e-10 * c->final_cost);
+    EXPECT_NEAR(a->initial_cost, c->initial_cost, 1e-10 * c->initial_cost);
+    for (std::size_t j = 0; j < 3; ++j) {
+      EXPECT_NEAR(a->params[j], c->params[j], 1e-7 * c->params[j]) << a->names[j];
+      EXPECT_NEAR(b->params[j], c->params[j], 1e-7 * c->params[j]) << a->names[j];
+      EXPECT_NEAR(a->stderrs[j], c->stderrs[j], 1e-5 * c->stderrs[j]) << a->names[j];
+      // And the truth within a few standard errors.
+      EXPECT_NEAR(a->params[j], truth[j], 6 * a->stderrs[j]) << a->names[j];
+    }
+    EXPECT_NEAR(a->metrics.log_rmse, c->metrics.log_rmse, 1e-9 * c->metrics.log_rmse);
+    EXPECT_NEAR(a->metrics.bic, c->metrics.bic, 1e-9 * std::abs(c->metrics.bic));
+  }
+}
+
+}  // namespace
+}  // namespace gonio::brdf
