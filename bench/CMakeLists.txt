@@ -55,3 +55,18 @@ gonio_add_program(gonio-bench-planner
   DEPS gonio::plan gonio::instrument CLI11::CLI11)
 target_compile_definitions(gonio-bench-planner PRIVATE
   GONIO_BENCH_CONFIG="${GONIO_DATA_DIR}/examples/ref4-sim.toml")
+
+# gonio-bench-daemon: the run engine's overhead per target against the physical minimum
+# (the move model's motion and settles, the exposures), gonio-sim running in real time as its
+# own process, the camera link timed by a relay (bench/README.md, docs/daemon-benchmark.md).
+gonio_add_program(gonio-bench-daemon
+  SOURCES
+    daemon_overhead_bench.cc
+    daemon_overhead_report.cc
+    daemon_overhead_probes.cc
+    camera_link_relay.cc
+    sample_stats.cc
+  DEPS gonio::engine gonio::plan gonio::store gonio::instrument gonio::calibration gonio::u3v
+       spdlog::spdlog fmt::fmt CLI11::CLI11)
+target_compile_definitions(gonio-bench-daemon PRIVATE GONIO_BENCH_DATA_DIR="${GONIO_DATA_DIR}")
+add_dependencies(gonio-bench-daemon gonio-sim)
