@@ -21,6 +21,7 @@ ordered_json fit_result_json(const FitSummary& s) {
                   {"max_rel_err", s.metrics.max_rel_err},
                   {"bic", s.metrics.bic}};
   j["time_s"] = s.time_s;
+  j["solver"] = s.solver;
   j["termination"] = s.termination;
   j["iterations"] = s.iterations;
   j["final_cost"] = s.final_cost;

@@ -83,8 +83,8 @@ TEST_F(FitResult, GonioFitWritesFitResultJsonByteForByte) {
   for (const auto& [k, v] : j.items())
     keys.push_back(k);
   EXPECT_EQ(keys, (std::vector<std::string>{"model", "params", "stderr", "metrics", "time_s",
-                                            "termination", "iterations", "final_cost", "loss",
-                                            "samples"}));
+                                            "solver", "termination", "iterations", "final_cost",
+                                            "loss", "samples"}));
   EXPECT_NEAR(j["params"]["ggx.alpha"].get<double>(), 0.2, 0.01);
 }
 
