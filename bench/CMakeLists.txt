@@ -33,6 +33,7 @@ gonio_add_program(gonio-bench-fit
     fit_bench_main.cc
     fit_bench.cc
     fit_bench_data.cc
+    machine_info.cc
   DEPS gonio::brdf gonio::common CLI11::CLI11)
 target_compile_definitions(gonio-bench-fit PRIVATE
   GONIO_BENCH_SCIPY_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/scipy_fit_baseline.py")
@@ -65,8 +66,9 @@ gonio_add_program(gonio-bench-daemon
     daemon_overhead_report.cc
     daemon_overhead_probes.cc
     camera_link_relay.cc
+    machine_info.cc
     sample_stats.cc
   DEPS gonio::engine gonio::plan gonio::store gonio::instrument gonio::calibration gonio::u3v
-       spdlog::spdlog fmt::fmt CLI11::CLI11)
+       gonio::sim_truth spdlog::spdlog fmt::fmt CLI11::CLI11)
 target_compile_definitions(gonio-bench-daemon PRIVATE GONIO_BENCH_DATA_DIR="${GONIO_DATA_DIR}")
 add_dependencies(gonio-bench-daemon gonio-sim)

@@ -61,6 +61,7 @@
 #include "gonio/instrument/instrument_config.h"
 #include "gonio/plan/plan_file.h"
 #include "gonio/plan/planner.h"
+#include "gonio/sim/truth_calibration.h"
 #include "gonio/store/store.h"
 
 extern char** environ;
@@ -222,40 +223,8 @@ max_total_exposure_s = 0.5
                      o.material, grid);
 }
 
-// The simulator's truth as a calibration set, the one tests/engine/engine_fixture.h makes
-// (docs/simulator.md, "Radiometric scale"; docs/radiometry.md's sensor): the nominal chain,
-// 2.5 e⁻/DN, 2 DN read noise, black 16 DN, 4 DN/s dark current, 0.5 % PRNU, and the
-// instrument constant C = 5e5 / 2.5 / 0.5e-3 · π · 0.6².
 calibration::CalibrationSet truth_calibration() {
-  calibration::CalibrationSet s;
-  s.instrument_name = kInstrumentName;
-  s.instrument_config_hash = kConfigHash;
-  calibration::SensorCalibration& c = s.sensor_calibration;
-  c.format = drivers::PixelFormat::kMono12;
-  c.gain_db = 0;
-  c.black_level = 16;
-  c.conversion_gain_e_per_dn = {2.5, 0.01, 40};
-  c.read_noise_dn = {2.0, 0.01, 12};
-  c.saturation_dn = {4005, 1, 4};
-  c.saturation_point_dn = {3990, 5, 2};
-  c.linearity_error_pct = {0.05, 0.01, 30};
-  c.prnu_rms = {0.005, 0.0001, 30};
-  calibration::DarkModel& d = c.dark;
-  d.format = c.format;
-  d.gain_db = 0;
-  d.black_level = 16;
-  d.roi = {0, 0, 1280, 1024};
-  d.quantisation_step_dn = 1;
-  d.offset_dn = {16, 0.01, 12};
-  d.rate_dn_per_s = {4, 0.01, 12};
-  d.variance_at_zero_dn2 = {4 + 1.0 / 12, 0.04, 12};
-  d.dark_shot_dn2_per_s = {1.6, 0.05, 12};
-  d.uniformity = "uniform (the simulator's truth)";
-  s.white.constant = 5e5 / 2.5 / 0.5e-3 * std::numbers::pi * 0.36;
-  s.white.constant_sigma = 2e4;
-  s.white.pixels = 180000;
-  s.white.joints = {{0, -45, 0, 0}};
-  return s;
+  return sim::truth_calibration(kInstrumentName, kConfigHash);
 }
 
 // ---- what the engine reports ----

@@ -11,6 +11,7 @@
 #include "daemon_overhead_probes.h"
 #include "gonio/kinematics/geometry.h"
 #include "gonio/motion/move_model.h"
+#include "machine_info.h"
 
 namespace gonio::bench {
 
@@ -52,9 +53,7 @@ struct ReportContext {
   std::string probe_error;
 };
 
-std::string machine_description();  // CPU model and hardware threads
-std::string load_average();         // /proc/loadavg's 1, 5 and 15 minute figures
-std::string today_utc();            // 2026-12-13
+std::string today_utc();  // 2026-12-13
 
 // The whole report, Markdown: the setup, the per-stage table, the totals, the per-target
 // table. `targets` in the order measured.

@@ -19,6 +19,7 @@
 
 #include "fit_bench_data.h"
 #include "gonio/brdf/factory.h"
+#include "machine_info.h"
 
 extern char** environ;
 
@@ -257,25 +258,6 @@ std::string fmt_params(const std::vector<double>& p) {
   return s;
 }
 
-std::string machine() {
-  std::string cpu = "unknown CPU";
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      cpu = line.substr(line.find(':') + 2);
-      break;
-    }
-  return fmt::format("{}, {} hardware threads", cpu, std::thread::hardware_concurrency());
-}
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string one, five, fifteen;
-  in >> one >> five >> fifteen;
-  return fmt::format("{} {} {}", one, five, fifteen);
-}
-
 std::string today() {
   const std::time_t t = std::time(nullptr);
   char buf[32];
@@ -352,8 +334,8 @@ int run(const FitBenchConfig& c) {
   Report r;
   r.line(fmt::format("# gonio-bench-fit, {}", today()));
   r.line("");
-  r.line(fmt::format("Machine: {}; load average at the start {} (1, 5, 15 min).", machine(),
-                     load_average()));
+  r.line(fmt::format("Machine: {}; load average at the start {} (1, 5, 15 min).",
+                     machine_description(), load_average()));
   r.line(fmt::format(
       "Sizes: {}; {} held-out directions per material; noise 1 % log-normal.",
       [&] {

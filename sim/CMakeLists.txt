@@ -35,3 +35,10 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/gonio_sim_camera_xml.cc
 target_sources(gonio_sim PRIVATE src/camera_device.cc
                                  ${CMAKE_CURRENT_BINARY_DIR}/gonio_sim_camera_xml.cc)
 target_link_libraries(gonio_sim PRIVATE PkgConfig::LIBZIP)
+
+# The calibration set the simulator's default configuration implies (truth_calibration.h),
+# for tests and benchmarks; a library of its own so that gonio-sim does not link the
+# calibration module.
+gonio_add_library(sim_truth
+  SOURCES src/truth_calibration.cc
+  PUBLIC_DEPS gonio::calibration)

@@ -28,6 +28,7 @@
 #include "gonio/engine/engine.h"
 #include "gonio/engine/events.h"
 #include "gonio/instrument/instrument_config.h"
+#include "gonio/sim/truth_calibration.h"
 #include "gonio/store/store.h"
 #include "test_env.h"
 
@@ -88,41 +89,9 @@ max_total_exposure_s = 0.5
                      sample, theta_i_stop, extra);
 }
 
-// The simulator's truth as a calibration set (docs/simulator.md, "Radiometric scale"): the
-// reference camera and the nominal chain; the sensor of docs/radiometry.md (2.5 e⁻/DN, 2 DN
-// read noise, black 16 DN, 4 DN/s dark current, 0.5 % PRNU); the instrument constant from
-// the lamp's definition, 5e5 e⁻/s for f_r = 1/π at normal incidence from 0.6 m, over a
-// monitor reading of 0.5 mA at nominal output: C = 5e5 / 2.5 / 0.5e-3 · π · 0.6².
+// The simulator's truth as a calibration set (sim/truth_calibration.h).
 inline calibration::CalibrationSet truth_calibration() {
-  calibration::CalibrationSet s;
-  s.instrument_name = kInstrumentName;
-  s.instrument_config_hash = kConfigHash;
-  calibration::SensorCalibration& c = s.sensor_calibration;
-  c.format = drivers::PixelFormat::kMono12;
-  c.gain_db = 0;
-  c.black_level = 16;
-  c.conversion_gain_e_per_dn = {2.5, 0.01, 40};
-  c.read_noise_dn = {2.0, 0.01, 12};
-  c.saturation_dn = {4005, 1, 4};
-  c.saturation_point_dn = {3990, 5, 2};
-  c.linearity_error_pct = {0.05, 0.01, 30};
-  c.prnu_rms = {0.005, 0.0001, 30};
-  calibration::DarkModel& d = c.dark;
-  d.format = c.format;
-  d.gain_db = 0;
-  d.black_level = 16;
-  d.roi = {0, 0, 1280, 1024};
-  d.quantisation_step_dn = 1;
-  d.offset_dn = {16, 0.01, 12};
-  d.rate_dn_per_s = {4, 0.01, 12};
-  d.variance_at_zero_dn2 = {4 + 1.0 / 12, 0.04, 12};
-  d.dark_shot_dn2_per_s = {1.6, 0.05, 12};
-  d.uniformity = "uniform (the simulator's truth)";
-  s.white.constant = 5e5 / 2.5 / 0.5e-3 * std::numbers::pi * 0.36;
-  s.white.constant_sigma = 2e4;
-  s.white.pixels = 180000;
-  s.white.joints = {{0, -45, 0, 0}};
-  return s;
+  return sim::truth_calibration(kInstrumentName, kConfigHash);
 }
 
 inline std::string time_scale_or(const std::string& fallback) {
