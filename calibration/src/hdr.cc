@@ -98,14 +98,36 @@ Result<LinearImage> merge_hdr(std::span<const Exposure> exposures, const SensorC
   }
   const drivers::Roi roi = exposures[0].frame.meta.roi;
   const DarkModel& dm = cal.dark;
-  if (!dm.offset_map.empty() && !(dm.roi == roi)) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "HDR merge: the dark model's offset map covers {}×{} at ({}, {}), the "
-                      "exposures {}×{} at ({}, {})",
-                      dm.roi.width, dm.roi.height, dm.roi.x, dm.roi.y, roi.width, roi.height, roi.x,
-                      roi.y);
-  }
   const std::size_t npx = std::size_t(roi.width) * std::size_t(roi.height);
+  // The offset map over the exposures' ROI: the map itself when it covers just that, else the
+  // ROI's part of it (a target's sample region inside the full-sensor map).
+  const float* offset_map = nullptr;
+  std::vector<float> offset_map_part;
+  if (!dm.offset_map.empty()) {
+    const bool inside = roi.x >= dm.roi.x && roi.y >= dm.roi.y &&
+                        roi.x + roi.width <= dm.roi.x + dm.roi.width &&
+                        roi.y + roi.height <= dm.roi.y + dm.roi.height;
+    if (!inside) {
+      return make_error(ErrorCode::kInvalidArgument,
+                        "HDR merge: the dark model's offset map covers {}×{} at ({}, {}), not the "
+                        "exposures' {}×{} at ({}, {})",
+                        dm.roi.width, dm.roi.height, dm.roi.x, dm.roi.y, roi.width, roi.height,
+                        roi.x, roi.y);
+    }
+    if (dm.roi == roi) {
+      offset_map = dm.offset_map.data();
+    } else {
+      offset_map_part.resize(npx);
+      for (int y = 0; y < roi.height; ++y) {
+        const float* from = dm.offset_map.data() +
+                            std::size_t(roi.y - dm.roi.y + y) * std::size_t(dm.roi.width) +
+                            std::size_t(roi.x - dm.roi.x);
+        std::copy(from, from + roi.width,
+                  offset_map_part.begin() + std::size_t(y) * std::size_t(roi.width));
+      }
+      offset_map = offset_map_part.data();
+    }
+  }
 
   // Per lit exposure: its dark estimate and the constants of its variance.
   std::vector<std::vector<float>> dark_means;  // owned per-pixel darks (dark frames)
@@ -138,8 +160,8 @@ Result<LinearImage> merge_hdr(std::span<const Exposure> exposures, const SensorC
       dark_means.push_back(std::move(mean));
       t.dark_pixels = dark_means.back().data();
       t.var_dark_estimate = t.var_dark_temporal / double(darks.size());
-    } else if (!dm.offset_map.empty()) {
-      t.dark_pixels = dm.offset_map.data();
+    } else if (offset_map != nullptr) {
+      t.dark_pixels = offset_map;
       t.dark_offset = dm.rate_dn_per_s.value * t.exposure_s;
       t.var_dark_estimate = dm.dark_estimate_variance_dn2(t.exposure_s);
     } else {

@@ -243,6 +243,52 @@ TEST(HdrMerge, DarkFramesAlongsideReplaceTheModel) {
   EXPECT_LT(with / without, 1.06);
 }
 
+// A dark model with a per-pixel offset map over a larger region than the frames' (the full
+// sensor, a target's sample region inside it) is read at the frames' pixels: the merge equals
+// the one with the map cut to the frames' ROI, and a map that does not cover them is refused.
+TEST(HdrMerge, AnOffsetMapOverALargerRegionIsReadAtTheFramesPixels) {
+  const sim::RateImage rates = ramp_rates(small_roi(), kPeak, 5);
+  const auto frames = bracket(rates, kBracket, 10000);
+  const drivers::Roi roi = frames.front().frame.meta.roi;
+  SensorCalibration wide = measured_calibration();
+  DarkModel& d = wide.dark;
+  d.roi = {roi.x - 16, roi.y - 8, roi.width + 48, roi.height + 24};
+  d.non_uniform = true;
+  d.offset_map.resize(std::size_t(d.roi.width) * std::size_t(d.roi.height));
+  for (int y = 0; y < d.roi.height; ++y)  // a pattern of ±3 DN about the offset
+    for (int x = 0; x < d.roi.width; ++x)
+      d.offset_map[std::size_t(y) * std::size_t(d.roi.width) + std::size_t(x)] =
+          float(d.offset_dn.value + 3 * std::sin(0.37 * x + 0.11 * y));
+  SensorCalibration exact = wide;
+  exact.dark.roi = roi;
+  exact.dark.offset_map.clear();
+  for (int y = 0; y < roi.height; ++y)
+    for (int x = 0; x < roi.width; ++x)
+      exact.dark.offset_map.push_back(
+          d.offset_map[std::size_t(y + roi.y - d.roi.y) * std::size_t(d.roi.width) +
+                       std::size_t(x + roi.x - d.roi.x)]);
+  auto from_wide = merge_hdr(frames, wide);
+  ASSERT_TRUE(from_wide) << from_wide.error().message;
+  auto from_exact = merge_hdr(frames, exact);
+  ASSERT_TRUE(from_exact) << from_exact.error().message;
+  ASSERT_EQ(from_wide->rate.size(), from_exact->rate.size());
+  EXPECT_TRUE(from_wide->rate == from_exact->rate);
+  EXPECT_TRUE(from_wide->variance == from_exact->variance);
+  // The pattern matters: without the map the rates differ.
+  auto flat = merge_hdr(frames, measured_calibration());
+  ASSERT_TRUE(flat);
+  EXPECT_FALSE(flat->rate == from_wide->rate);
+  // A map that misses the frames' last column is refused, naming both regions.
+  SensorCalibration short_map = wide;
+  short_map.dark.roi.width = roi.x + roi.width - 1 - short_map.dark.roi.x;
+  short_map.dark.offset_map.resize(std::size_t(short_map.dark.roi.width) *
+                                   std::size_t(short_map.dark.roi.height));
+  auto refused = merge_hdr(frames, short_map);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("offset map covers"), std::string::npos)
+      << refused.error().message;
+}
+
 TEST(HdrMerge, RefusesBadInputNamingTheExposureAndField) {
   const SensorCalibration& cal = measured_calibration();
   const auto frames = bracket(uniform_rates(small_roi(32, 8), 1e5), {1e-3, 1e-2, 1e-1, 1.0}, 12000);
