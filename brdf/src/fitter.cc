@@ -117,8 +117,7 @@ struct Pass {
 
   // The model's value at sample i.
   double value(const double* p, std::size_t i) const {
-    return analytic ? analytic->analytic().value(p, analytic->directions()[i])
-                    : model.eval(p, d.wi[i], d.wo[i]);
+    return analytic ? analytic->value(p, i) : model.eval(p, d.wi[i], d.wo[i]);
   }
 
   const Model& model;

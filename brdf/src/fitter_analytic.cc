@@ -19,12 +19,49 @@ std::optional<AnalyticModel> AnalyticModel::make(const Model& model) {
       a.terms_.push_back({Kind::kLambert, model.offset(c)});
     else if (comp.name() == "blinn_phong" && comp.num_parameters() == 2)
       a.terms_.push_back({Kind::kBlinnPhong, model.offset(c)});
+    // Isotropic GGX with F = 1 only (cook_torrance.h names it "ggx"; its Fresnel and
+    // anisotropic variants have more parameters and other names, and keep the Jets).
+    else if (comp.name() == "ggx" && comp.num_parameters() == 2)
+      a.terms_.push_back({Kind::kGgx, model.offset(c)});
     else
       return std::nullopt;
   }
+  bool blinn_phong = false;
+  for (const Term& t : a.terms_) {
+    blinn_phong = blinn_phong || t.kind == Kind::kBlinnPhong;
+    a.ggx_ = a.ggx_ || t.kind == Kind::kGgx;
+  }
+  if (blinn_phong && a.ggx_) return std::nullopt;  // one kind of per-sample terms a model
   a.lambert_blinn_phong_ = a.terms_.size() == 2 && a.terms_[0].kind == Kind::kLambert &&
                            a.terms_[1].kind == Kind::kBlinnPhong && a.terms_[1].offset == 1;
+  a.lambert_ggx_ = a.terms_.size() == 2 && a.terms_[0].kind == Kind::kLambert &&
+                   a.terms_[1].kind == Kind::kGgx && a.terms_[1].offset == 1;
   return a;
+}
+
+UninitializedVector<GgxTerms> AnalyticModel::ggx_terms(const FitData& d, int threads) const {
+  UninitializedVector<GgxTerms> out(d.size());
+  parallel_chunks(d.size(), 1 << 14, threads, [&](std::size_t, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec3<double>& wi = d.wi[i];
+      const Vec3<double>& wo = d.wo[i];
+      GgxTerms& t = out[i];
+      t.above = above_horizon(wi, wo) ? 1.0 : 0.0;
+      if (!(t.above > 0)) {
+        t = {0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0};
+        continue;
+      }
+      const Vec3<double> h = wi + wo;
+      const double hh = dot(h, h);
+      t.sin2_h = (h.x * h.x + h.y * h.y) / hh;
+      t.cos2_h = h.z * h.z / hh;
+      t.ci = wi.z;
+      t.si = wi.x * wi.x + wi.y * wi.y;
+      t.co = wo.z;
+      t.so = wo.x * wo.x + wo.y * wo.y;
+    }
+  });
+  return out;
 }
 
 UninitializedVector<DirectionTerms> AnalyticModel::direction_terms(const FitData& d,
@@ -72,7 +109,73 @@ inline double lbp_value_and_gradient(const double* p, const DirectionTerms& t, d
   return (0.0 + p[0] * kInvPi) + ks * (n + 8.0) * c * lobe;
 }
 
+// One GGX lobe, q = (k_s, α): ¼ k_s D g_i g_o, as GgxTerms (fitter_analytic.h).
+inline double ggx_value(const double* q, const GgxTerms& t) {
+  const double A = q[1] * q[1];
+  const double w = t.sin2_h + A * t.cos2_h;
+  const double dg = A * kInvPi / (w * w) * (2.0 / (t.ci + std::sqrt(t.ci * t.ci + A * t.si))) *
+                    (2.0 / (t.co + std::sqrt(t.co * t.co + A * t.so)));
+  return 0.25 * q[0] * dg;
+}
+
+// The same with ∂/∂k_s and ∂/∂α in g[0], g[1].
+inline double ggx_value_and_gradient(const double* q, const GgxTerms& t, double* g) {
+  const double a = q[1], A = a * a;
+  const double w = t.sin2_h + A * t.cos2_h;
+  const double si = std::sqrt(t.ci * t.ci + A * t.si), so = std::sqrt(t.co * t.co + A * t.so);
+  const double gi = 2.0 / (t.ci + si), go = 2.0 / (t.co + so);
+  const double dg = A * kInvPi / (w * w) * gi * go;
+  const double m = 0.25 * q[0] * dg;
+  // d log m / dα: D's (2/α)(1 − 2A cos²θ_h / w) = (2/α)(sin²θ_h − A cos²θ_h)/w, each g_v's −α s_v /
+  // (S_v (c_v + S_v)), with 1/(c_v + S_v) = g_v/2.
+  const double dlog =
+      (2.0 / a) * ((t.sin2_h - A * t.cos2_h) / w) - 0.5 * a * (t.si * gi / si + t.so * go / so);
+  g[0] = 0.25 * dg;
+  g[1] = m * dlog;
+  return m;
+}
+
+inline double lggx_value(const double* p, const GgxTerms& t) {
+  if (!(t.above > 0)) return 0.0;
+  return (0.0 + p[0] * kInvPi) + ggx_value(p + 1, t);
+}
+
+inline double lggx_value_and_gradient(const double* p, const GgxTerms& t, double* g) {
+  if (!(t.above > 0)) {
+    g[0] = g[1] = g[2] = 0.0;
+    return 0.0;
+  }
+  g[0] = kInvPi;
+  return (0.0 + p[0] * kInvPi) + ggx_value_and_gradient(p + 1, t, g + 1);
+}
+
 }  // namespace
+
+double AnalyticModel::value(const double* p, const GgxTerms& t) const {
+  if (lambert_ggx_) return lggx_value(p, t);
+  if (!(t.above > 0)) return 0.0;
+  double total = 0.0;
+  for (const Term& term : terms_)
+    total += term.kind == Kind::kLambert ? p[term.offset] * kInvPi : ggx_value(p + term.offset, t);
+  return total;
+}
+
+double AnalyticModel::value_and_gradient(const double* p, const GgxTerms& t, double* dm_dp) const {
+  if (lambert_ggx_) return lggx_value_and_gradient(p, t, dm_dp);
+  for (int j = 0; j < num_parameters_; ++j)
+    dm_dp[j] = 0.0;
+  if (!(t.above > 0)) return 0.0;
+  double total = 0.0;
+  for (const Term& term : terms_) {
+    if (term.kind == Kind::kLambert) {
+      total += p[term.offset] * kInvPi;
+      dm_dp[term.offset] = kInvPi;
+    } else {
+      total += ggx_value_and_gradient(p + term.offset, t, dm_dp + term.offset);
+    }
+  }
+  return total;
+}
 
 double AnalyticModel::value(const double* p, const DirectionTerms& t) const {
   if (lambert_blinn_phong_) return lbp_value(p, t);
@@ -89,6 +192,8 @@ double AnalyticModel::value(const double* p, const DirectionTerms& t) const {
         total += q[0] * (q[1] + 8.0) * (0.125 * kInvPi) * lobe;
         break;
       }
+      case Kind::kGgx:  // not with these terms (make() keeps the two apart)
+        break;
     }
   }
   return total;
@@ -122,6 +227,8 @@ double AnalyticModel::value_and_gradient(const double* p, const DirectionTerms& 
         g[1] = ks * c * (lobe + (n + 8.0) * dlobe);
         break;
       }
+      case Kind::kGgx:
+        break;
     }
   }
   return total;
@@ -131,7 +238,10 @@ AnalyticResiduals::AnalyticResiduals(const Model& model, AnalyticModel analytic,
                                      const FitData& data, const SampleTermsVector& terms,
                                      const FitOptions& options, int threads)
     : model_(model), analytic_(std::move(analytic)), terms_(terms), options_(options) {
-  directions_ = analytic_.direction_terms(data, threads);
+  if (analytic_.uses_ggx())
+    ggx_ = analytic_.ggx_terms(data, threads);
+  else
+    directions_ = analytic_.direction_terms(data, threads);
 }
 
 void AnalyticResiduals::parameters(const double* u, double* p, double* dp_du) const {
@@ -157,38 +267,55 @@ void AnalyticResiduals::parameters(const double* u, double* p, double* dp_du) co
   }
 }
 
-void AnalyticResiduals::evaluate(const double* u, std::size_t begin, std::size_t end, double* r,
-                                 double* jac) const {
-  const int P = num_parameters();
-  double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters], g[kMaxAnalyticParameters];
-  parameters(u, p, dp);
+namespace {
+
+template <typename Terms>
+void evaluate_rows(const AnalyticModel& analytic, const double* p, const double* dp,
+                   const Terms* dirs, const SampleTerms* terms, const FitOptions& options,
+                   std::size_t begin, std::size_t end, double* r, double* jac) {
+  const int P = analytic.num_parameters();
+  double g[kMaxAnalyticParameters];
   for (std::size_t i = begin; i < end; ++i) {
     if (jac == nullptr) {
-      r[i - begin] = residual(analytic_.value(p, directions_[i]), terms_[i], options_);
+      r[i - begin] = residual(analytic.value(p, dirs[i]), terms[i], options);
       continue;
     }
-    const double m = analytic_.value_and_gradient(p, directions_[i], g);
+    const double m = analytic.value_and_gradient(p, dirs[i], g);
     double slope = 0;
-    r[i - begin] = residual_and_slope(m, terms_[i], options_, &slope);
+    r[i - begin] = residual_and_slope(m, terms[i], options, &slope);
     double* row = jac + (i - begin) * static_cast<std::size_t>(P);
     for (int j = 0; j < P; ++j)
       row[j] = slope * g[j] * dp[j];
   }
 }
 
+}  // namespace
+
+void AnalyticResiduals::evaluate(const double* u, std::size_t begin, std::size_t end, double* r,
+                                 double* jac) const {
+  double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters];
+  parameters(u, p, dp);
+  if (analytic_.uses_ggx())
+    evaluate_rows(analytic_, p, dp, ggx_.data(), terms_.data(), options_, begin, end, r, jac);
+  else
+    evaluate_rows(analytic_, p, dp, directions_.data(), terms_.data(), options_, begin, end, r,
+                  jac);
+}
+
 namespace {
 
-// The normal equations of samples [begin, end) of Lambert + Blinn-Phong, with the residual
-// of the plain log loss inline when kPlainLog (FitLoss::kLog, no robust loss).
-template <bool kPlainLog>
-double lbp_normal_equations(const double* p, const double* dp, const DirectionTerms* dirs,
-                            const SampleTerms* terms, const FitOptions& o, std::size_t begin,
-                            std::size_t end, double* jtj, double* jtr) {
+// The normal equations of samples [begin, end) of a 3-parameter model (Lambert +
+// Blinn-Phong, Lambert + GGX) whose value and gradient `f` gives, with the residual of the
+// plain log loss inline when kPlainLog (FitLoss::kLog, no robust loss).
+template <bool kPlainLog, typename Terms, typename F>
+double normal_equations3(F f, const double* p, const double* dp, const Terms* dirs,
+                         const SampleTerms* terms, const FitOptions& o, std::size_t begin,
+                         std::size_t end, double* jtj, double* jtr) {
   constexpr int P = 3;
   double cost = 0, a[P][P] = {}, b[P] = {};
   for (std::size_t i = begin; i < end; ++i) {
     double g[P];
-    const double m = lbp_value_and_gradient(p, dirs[i], g);
+    const double m = f(p, dirs[i], g);
     const SampleTerms& s = terms[i];
     double r, slope;
     if constexpr (kPlainLog) {
@@ -217,34 +344,24 @@ double lbp_normal_equations(const double* p, const double* dp, const DirectionTe
   return 0.5 * cost;
 }
 
-}  // namespace
-
-double AnalyticResiduals::normal_equations(const double* u, std::size_t begin, std::size_t end,
-                                           double* jtj, double* jtr) const {
-  const int P = num_parameters();
-  if (analytic_.is_lambert_blinn_phong() && jtj != nullptr) {
-    double p[3], dp[3];
-    parameters(u, p, dp);
-    const bool plain_log = options_.loss == FitLoss::kLog && options_.robust == RobustLoss::kNone;
-    return plain_log ? lbp_normal_equations<true>(p, dp, directions_.data(), terms_.data(),
-                                                  options_, begin, end, jtj, jtr)
-                     : lbp_normal_equations<false>(p, dp, directions_.data(), terms_.data(),
-                                                   options_, begin, end, jtj, jtr);
-  }
-  double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters], g[kMaxAnalyticParameters];
-  parameters(u, p, dp);
+template <typename Terms>
+double normal_equations_rows(const AnalyticModel& analytic, const double* p, const double* dp,
+                             const Terms* dirs, const SampleTerms* terms, const FitOptions& options,
+                             std::size_t begin, std::size_t end, double* jtj, double* jtr) {
+  const int P = analytic.num_parameters();
+  double g[kMaxAnalyticParameters];
   double cost = 0;
   if (jtj == nullptr) {
     for (std::size_t i = begin; i < end; ++i) {
-      const double r = residual(analytic_.value(p, directions_[i]), terms_[i], options_);
+      const double r = residual(analytic.value(p, dirs[i]), terms[i], options);
       cost += r * r;
     }
     return 0.5 * cost;
   }
   for (std::size_t i = begin; i < end; ++i) {
-    const double m = analytic_.value_and_gradient(p, directions_[i], g);
+    const double m = analytic.value_and_gradient(p, dirs[i], g);
     double slope = 0;
-    const double r = residual_and_slope(m, terms_[i], options_, &slope);
+    const double r = residual_and_slope(m, terms[i], options, &slope);
     cost += r * r;
     for (int j = 0; j < P; ++j)
       g[j] *= slope * dp[j];
@@ -258,6 +375,38 @@ double AnalyticResiduals::normal_equations(const double* u, std::size_t begin, s
     for (int b = a + 1; b < P; ++b)
       jtj[b + a * P] = jtj[a + b * P];
   return 0.5 * cost;
+}
+
+}  // namespace
+
+double AnalyticResiduals::normal_equations(const double* u, std::size_t begin, std::size_t end,
+                                           double* jtj, double* jtr) const {
+  double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters];
+  parameters(u, p, dp);
+  const bool plain_log = options_.loss == FitLoss::kLog && options_.robust == RobustLoss::kNone;
+  if (analytic_.is_lambert_blinn_phong() && jtj != nullptr) {
+    const auto f = [](const double* q, const DirectionTerms& t, double* g) {
+      return lbp_value_and_gradient(q, t, g);
+    };
+    return plain_log ? normal_equations3<true>(f, p, dp, directions_.data(), terms_.data(),
+                                               options_, begin, end, jtj, jtr)
+                     : normal_equations3<false>(f, p, dp, directions_.data(), terms_.data(),
+                                                options_, begin, end, jtj, jtr);
+  }
+  if (analytic_.is_lambert_ggx() && jtj != nullptr) {
+    const auto f = [](const double* q, const GgxTerms& t, double* g) {
+      return lggx_value_and_gradient(q, t, g);
+    };
+    return plain_log ? normal_equations3<true>(f, p, dp, ggx_.data(), terms_.data(), options_,
+                                               begin, end, jtj, jtr)
+                     : normal_equations3<false>(f, p, dp, ggx_.data(), terms_.data(), options_,
+                                                begin, end, jtj, jtr);
+  }
+  if (analytic_.uses_ggx())
+    return normal_equations_rows(analytic_, p, dp, ggx_.data(), terms_.data(), options_, begin, end,
+                                 jtj, jtr);
+  return normal_equations_rows(analytic_, p, dp, directions_.data(), terms_.data(), options_, begin,
+                               end, jtj, jtr);
 }
 
 namespace {

@@ -1,4 +1,5 @@
-// The fitter's hand-written Jacobian for Lambert + Blinn-Phong (brdf/src/fitter_analytic.h)
+// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and Lambert + GGX
+// (brdf/src/fitter_analytic.h)
 // and its own normal-equations Levenberg-Marquardt (brdf/src/fitter_normal_lm.h):
 // ceres::GradientChecker on hard parameter points (n = 10⁴, grazing directions, every loss,
 // with and without σ and weights, robust losses), the Jets of the model's template as the
@@ -142,9 +143,25 @@ TEST(FitterAnalytic, OnlySumsOfLambertAndBlinnPhongHaveIt) {
   EXPECT_TRUE(AnalyticModel::make(model("blinn_phong")));
   EXPECT_FALSE(AnalyticModel::make(model("blinn_phong")).value().is_lambert_blinn_phong());
   EXPECT_TRUE(AnalyticModel::make(model("lambert+blinn_phong+blinn_phong")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx")));
   EXPECT_FALSE(AnalyticModel::make(model("lambert+beckmann")));
   EXPECT_FALSE(AnalyticModel::make(model("phong")));
+}
+
+TEST(FitterAnalytic, SumsOfLambertAndIsotropicGgxWithoutFresnelHaveIt) {
+  const auto lggx = AnalyticModel::make(model("lambert+ggx"));
+  ASSERT_TRUE(lggx);
+  EXPECT_TRUE(lggx->is_lambert_ggx());
+  EXPECT_TRUE(lggx->uses_ggx());
+  EXPECT_FALSE(lggx->is_lambert_blinn_phong());
+  ASSERT_TRUE(AnalyticModel::make(model("ggx")));
+  EXPECT_FALSE(AnalyticModel::make(model("ggx"))->is_lambert_ggx());
+  EXPECT_TRUE(AnalyticModel::make(model("lambert+ggx+ggx")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+blinn_phong"))->uses_ggx());
+  // Fresnel and anisotropic variants, and a model with both lobe kinds, keep the Jets.
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx_schlick")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx_conductor")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx_aniso")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx+blinn_phong")));
 }
 
 // ceres::GradientChecker (Ridders' extrapolated differences) on every parameter point and
@@ -304,6 +321,225 @@ TEST(FitterAnalytic, GenericSumsGiveTheTemplatesValues) {
   }
 }
 
+// Directions where a GGX lobe of roughness α matters: tan θ_h = α √t for t from 0 (the
+// peak) to 30 (D at 1/961 of its peak), difference angles from 5° to theta_d_max (89.5°:
+// both directions grazing), a few pairs far from the peak; measurements off by 2-6 %. With
+// `stationary`, also t = 1, where ∂D/∂α = 0 and the α-derivative is the masking's alone
+// (10⁻⁷ of its size elsewhere at small θ_d: below what finite differences resolve, so
+// only for the comparison with the Jets).
+FitData ggx_data(const Model& m, const std::vector<double>& p, double theta_d_max_deg, bool sigma,
+                 bool weight, bool stationary = true, std::uint64_t seed = 5) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  FitData d;
+  const double alpha = p[2];
+  for (double t : {0.0, 0.1, 0.5, 1.0, 1.4, 3.0, 10.0, 30.0}) {
+    if (t == 1.0 && !stationary) continue;
+    for (int k = 0; k < 4; ++k) {
+      HalfDifference hd;
+      hd.theta_h = std::atan(alpha * std::sqrt(t));
+      hd.phi_h = 2 * kPi * u(rng);
+      hd.theta_d = (5.0 + (theta_d_max_deg - 5.0) * (k / 3.0)) * kPi / 180;
+      hd.phi_d = kPi / 2 + 0.3 * (u(rng) - 0.5);
+      const auto [wi, wo] = from_half_difference(hd);
+      if (!(wi.z > 0 && wo.z > 0)) continue;
+      d.wi.push_back(wi);
+      d.wo.push_back(wo);
+    }
+  }
+  for (int k = 0; k < 6; ++k) {
+    d.wi.push_back(direction_from_angles_deg(10 + 15.9 * k, 30 * k));
+    d.wo.push_back(direction_from_angles_deg(89.5 - 12 * k, 200 + 25 * k));
+  }
+  for (std::size_t i = 0; i < d.wi.size(); ++i) {
+    const double off = (u(rng) < 0.5 ? -1 : 1) * (0.02 + 0.04 * u(rng));
+    const double f = m.eval(p.data(), d.wi[i], d.wo[i]) * (1 + off);
+    d.f.push_back(f);
+    if (sigma) d.sigma.push_back(0.01 * f + 1e-4);
+    if (weight) d.weight.push_back(0.5 + 1.5 * u(rng));
+  }
+  return d;
+}
+
+const std::vector<Point>& ggx_points() {
+  static const std::vector<Point> p = {
+      {"near-mirror alpha=0.005", {0.01, 0.9, 0.005}, 60},
+      {"alpha=0.005 to 89.5 deg", {0.05, 0.6, 0.005}, 89.5},
+      {"plastic alpha=0.12", {0.3, 0.6, 0.12}, 85},
+      {"alpha=0.2 to 89.5 deg", {0.2, 0.4, 0.2}, 89.5},
+      {"rough alpha=0.8, grazing", {0.4, 0.3, 0.8}, 89.5},
+  };
+  return p;
+}
+
+// ceres::GradientChecker on the GGX points and every loss: the hand-written Jacobian in
+// u = (ρ, k_s, log α), at the truth and at other roughnesses. At α = 0.005 the lobe's peak
+// is 10⁶ times the diffuse term, whose column finite differences then cannot resolve
+// (relative errors of 10⁻⁶ to 10⁻³ against its exact 1/π): there the checker sees the GGX
+// lobe alone (model "ggx", u = (k_s, log α)) on the same data, and the diffuse column is
+// checked against the Jets below.
+TEST(FitterAnalytic, GradientCheckerAcceptsTheGgxJacobianAtHardPoints) {
+  const Model full = model("lambert+ggx"), lobe = model("ggx");
+  int probes = 0;
+  for (const Point& pt : ggx_points()) {
+    const bool lobe_only = pt.params[2] < 0.01;
+    const Model& m = lobe_only ? lobe : full;
+    const auto analytic = AnalyticModel::make(m);
+    ASSERT_TRUE(analytic);
+    for (const LossCase& lc : loss_cases()) {
+      const FitData d = ggx_data(full, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight, false);
+      FitOptions o;
+      o.loss = lc.loss;
+      o.robust = lc.robust;
+      o.robust_scale = lc.sigma ? 0.5 : 0.005;
+      const auto terms = internal::sample_terms(d, o, 1);
+      const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+      const auto cost = internal::make_analytic_block_cost(res, 0, d.size());
+      const std::vector<const ceres::Manifold*>* manifolds = nullptr;
+      const ceres::GradientChecker checker(cost.get(), manifolds, numeric_options());
+      for (double shift : {0.0, 0.3, -0.5}) {
+        if (lc.robust != RobustLoss::kNone && shift != 0.0) continue;
+        std::vector<double> p = pt.params;
+        p[2] *= std::exp(shift);
+        p[1] *= 1 + 0.2 * shift;
+        if (lobe_only) p.erase(p.begin());
+        const std::vector<double> u = to_u(m, p);
+        const double* params[] = {u.data()};
+        ceres::GradientChecker::ProbeResults results;
+        EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
+            << pt.name << ", " << describe(lc) << ", shift " << shift << ": worst relative "
+            << results.maximum_relative_error << "\n"
+            << results.error_log;
+        ++probes;
+      }
+    }
+  }
+  EXPECT_EQ(probes, 5 * (12 * 3 + 3));
+}
+
+// A GGX Jacobian with the masking terms' part of ∂/∂α left out is caught.
+TEST(FitterAnalytic, GradientCheckerRejectsAWrongGgxJacobian) {
+  const Model m = model("lambert+ggx");
+  const auto analytic = AnalyticModel::make(m);
+  const Point& pt = ggx_points()[3];
+  const FitData d = ggx_data(m, pt.params, pt.theta_d_max_deg, false, false);
+  FitOptions o;
+  const auto terms = internal::sample_terms(d, o, 1);
+  const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+  class Wrong final : public ceres::CostFunction {
+   public:
+    explicit Wrong(const AnalyticResiduals& r, std::size_t n) : r_(r), n_(n) {
+      mutable_parameter_block_sizes()->push_back(3);
+      set_num_residuals(static_cast<int>(n));
+    }
+    bool Evaluate(double const* const* u, double* r, double** jac) const override {
+      r_.evaluate(u[0], 0, n_, r, jac ? jac[0] : nullptr);
+      if (jac && jac[0])
+        for (std::size_t i = 0; i < n_; ++i)
+          jac[0][3 * i + 2] *= 1.1;
+      return true;
+    }
+
+   private:
+    const AnalyticResiduals& r_;
+    std::size_t n_;
+  } wrong(res, d.size());
+  const std::vector<const ceres::Manifold*>* manifolds = nullptr;
+  const ceres::GradientChecker checker(&wrong, manifolds, numeric_options());
+  const std::vector<double> u = to_u(m, pt.params);
+  const double* params[] = {u.data()};
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_FALSE(checker.Probe(params, 1e-6, &results));
+  EXPECT_GT(results.maximum_relative_error, 0.01);
+}
+
+// Against the Jets of cook_torrance.h's template: values within 10⁻¹⁴ relative (the same
+// formula regrouped), derivatives to 10⁻¹¹, zero on the horizon; and the generic sums.
+TEST(FitterAnalytic, GgxAgreesWithTheJetsOfTheTemplate) {
+  const Model m = model("lambert+ggx");
+  const auto analytic = AnalyticModel::make(m);
+  using J = ceres::Jet<double, 4>;
+  double worst_value = 0, worst = 0;
+  int compared = 0;
+  for (const Point& pt : ggx_points()) {
+    for (const LossCase& lc : loss_cases()) {
+      FitData d = ggx_data(m, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight);
+      d.wi.push_back(direction_from_angles_deg(30, 0));
+      d.wo.push_back({-1, 0, 0});
+      d.wi.push_back({0, 1, 0});
+      d.wo.push_back(direction_from_angles_deg(40, 90));
+      for (int k = 0; k < 2; ++k) {
+        d.f.push_back(0.1);
+        if (lc.sigma) d.sigma.push_back(0.01);
+        if (lc.weight) d.weight.push_back(1.0);
+      }
+      FitOptions o;
+      o.loss = lc.loss;
+      o.robust = lc.robust;
+      o.robust_scale = lc.sigma ? 0.5 : 0.005;
+      const auto terms = internal::sample_terms(d, o, 1);
+      const AnalyticResiduals res(m, *analytic, d, terms, o, 1);
+      const std::vector<double> u = to_u(m, pt.params);
+      std::vector<double> r(d.size()), jac(3 * d.size());
+      res.evaluate(u.data(), 0, d.size(), r.data(), jac.data());
+      std::vector<double> p(3), dp(3);
+      res.parameters(u.data(), p.data(), dp.data());
+      J pj[3];
+      for (int j = 0; j < 3; ++j)
+        pj[j] = from_unconstrained(m.parameters()[static_cast<std::size_t>(j)], J(u[j], j));
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        const double mv = res.value(p.data(), i), mt = m.eval(p.data(), d.wi[i], d.wo[i]);
+        const double verr = std::abs(mv - mt) / (std::abs(mt) + 1e-300);
+        worst_value = std::max(worst_value, mv == mt ? 0.0 : verr);
+        EXPECT_LE(verr, 1e-14) << pt.name << ", sample " << i << ": " << mv << " against " << mt;
+        const J ref = internal::residual(m.eval(pj, d.wi[i], d.wo[i]), terms[i], o);
+        EXPECT_NEAR(r[i], ref.a, 1e-13 * (1 + std::abs(ref.a)))
+            << pt.name << ", " << describe(lc) << ", sample " << i;
+        ++compared;
+        for (int j = 0; j < 3; ++j) {
+          const double a = jac[3 * i + static_cast<std::size_t>(j)], b = ref.v[j];
+          // ∂r/∂log α is the lobe's slope · m times a sum of terms of order 1 that cancel
+          // where ∂D/∂α = 0 (t = 1): relative to that scale, |k_s · ∂r/∂k_s|, there.
+          const double scale = j == 2 ? std::abs(p[1] * jac[3 * i + 1]) : 0.0;
+          const double err = std::abs(a - b) / (std::abs(b) + scale + 1e-300);
+          if (b != 0 || a != 0) worst = std::max(worst, err);
+          EXPECT_LE(err, 1e-11) << pt.name << ", " << describe(lc) << ", sample " << i
+                                << ", parameter " << j << ": " << a << " against " << b;
+        }
+      }
+      for (std::size_t i = d.size() - 2; i < d.size(); ++i) {
+        EXPECT_EQ(r[i], internal::residual(0.0, terms[i], o));
+        for (int j = 0; j < 3; ++j)
+          EXPECT_EQ(jac[3 * i + static_cast<std::size_t>(j)], 0.0);
+      }
+    }
+  }
+  EXPECT_LT(worst_value, 1e-14);
+  EXPECT_LT(worst, 1e-11);
+  EXPECT_GT(compared, 5 * 15 * 30);
+}
+
+TEST(FitterAnalytic, GenericGgxSumsGiveTheTemplatesValues) {
+  const Model m = model("lambert+ggx+ggx");
+  const auto analytic = AnalyticModel::make(m);
+  ASSERT_TRUE(analytic);
+  ASSERT_FALSE(analytic->is_lambert_ggx());
+  const std::vector<double> p = {0.2, 0.3, 0.3, 0.5, 0.02};
+  const FitData d = ggx_data(model("lambert+ggx"), {0.2, 0.5, 0.02}, 89.5, false, false);
+  const auto terms = analytic->ggx_terms(d, 2);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double mt = m.eval(p.data(), d.wi[i], d.wo[i]);
+    EXPECT_NEAR(analytic->value(p.data(), terms[i]), mt, 1e-14 * mt);
+    double g[5];
+    EXPECT_NEAR(analytic->value_and_gradient(p.data(), terms[i], g), mt, 1e-14 * mt);
+    // ∂m/∂k_s of each lobe is its value over k_s; ∂m/∂ρ = 1/π.
+    const std::vector<double> only1 = {0, 1, 0.3, 0, 0.02}, only2 = {0, 0, 0.3, 1, 0.02};
+    EXPECT_NEAR(g[0], 1 / kPi, 1e-16);
+    EXPECT_NEAR(g[1], m.eval(only1.data(), d.wi[i], d.wo[i]), 1e-13 * (1 + std::abs(g[1])));
+    EXPECT_NEAR(g[3], m.eval(only2.data(), d.wi[i], d.wo[i]), 1e-13 * (1 + std::abs(g[3])));
+  }
+}
+
 // Synthetic Lambert + Blinn-Phong data as gonio-bench-fit draws it: half uniform, half near
 // the mirror direction, 1 % log-normal noise.
 FitData bench_like(const Model& m, const std::vector<double>& p, std::size_t n,
@@ -336,18 +572,15 @@ FitData bench_like(const Model& m, const std::vector<double>& p, std::size_t n,
 
 // The own LM and Ceres (unbounded, DENSE_NORMAL_CHOLESKY, the same cost function) from the
 // same start: the same iterations, termination and optimum.
-TEST(FitterNormalLm, FollowsCeresIterationForIteration) {
+// The number of rejected steps seen.
+int expect_lm_follows_ceres(
+    const Model& m, const std::vector<std::pair<std::vector<double>, std::vector<double>>>& cases) {
   // Ceres logs each candidate step with a negative model (a NaN residual: a rejected step,
   // for it and for the LM alike); the test counts those steps instead.
   FLAGS_minloglevel = google::GLOG_ERROR;
-  const Model m = model("lambert+blinn_phong");
   const auto analytic = AnalyticModel::make(m);
   int rejected = 0;
-  for (const auto& [truth, start] :
-       std::vector<std::pair<std::vector<double>, std::vector<double>>>{
-           {{0.25, 0.4, 200}, {0.2, 0.5, 150}},
-           {{0.02, 0.8, 1e4}, {0.03, 0.5, 5e3}},
-           {{0.3, 0.3, 20}, {0.1, 1.0, 60}}}) {
+  for (const auto& [truth, start] : cases) {
     const FitData d = bench_like(m, truth, 20000);
     FitOptions o;
     const auto terms = internal::sample_terms(d, o, 2);
@@ -373,8 +606,8 @@ TEST(FitterNormalLm, FollowsCeresIterationForIteration) {
     ceres::Solver::Summary cs;
     ceres::Solve(so, &problem, &cs);
 
-    SCOPED_TRACE(::testing::Message() << "truth n = " << truth[2] << "\nCeres: " << cs.BriefReport()
-                                      << "\nLM: " << lm.message);
+    SCOPED_TRACE(::testing::Message() << m.name() << ", truth " << truth[1] << ", " << truth[2]
+                                      << "\nCeres: " << cs.BriefReport() << "\nLM: " << lm.message);
     for (const ceres::IterationSummary& it : cs.iterations)
       rejected += it.step_is_successful ? 0 : 1;
     EXPECT_EQ(lm.termination_type, cs.termination_type);
@@ -394,7 +627,22 @@ TEST(FitterNormalLm, FollowsCeresIterationForIteration) {
                   1e-8 * (1 + std::abs(u_ceres[static_cast<std::size_t>(j)])));
   }
   FLAGS_minloglevel = google::GLOG_INFO;
+  return rejected;
+}
+
+TEST(FitterNormalLm, FollowsCeresIterationForIteration) {
+  const int rejected =
+      expect_lm_follows_ceres(model("lambert+blinn_phong"), {{{0.25, 0.4, 200}, {0.2, 0.5, 150}},
+                                                             {{0.02, 0.8, 1e4}, {0.03, 0.5, 5e3}},
+                                                             {{0.3, 0.3, 20}, {0.1, 1.0, 60}}});
   EXPECT_GT(rejected, 0);  // the rejected-step path ran and matched
+}
+
+// The same on Lambert + GGX: the bench's plastic-ggx, a near mirror, a rough surface.
+TEST(FitterNormalLm, FollowsCeresIterationForIterationOnGgx) {
+  expect_lm_follows_ceres(model("lambert+ggx"), {{{0.3, 0.6, 0.12}, {0.2, 0.8, 0.15}},
+                                                 {{0.02, 0.8, 0.01}, {0.03, 0.5, 0.02}},
+                                                 {{0.3, 0.3, 0.6}, {0.1, 1.0, 0.3}}});
 }
 
 TEST(FitterNormalLm, SaysWhenItRanOutOfIterations) {
@@ -467,6 +715,36 @@ TEST(FitterAnalytic, FitsGiveTheSameAnswerOnEveryPath) {
     }
     EXPECT_NEAR(a->metrics.log_rmse, c->metrics.log_rmse, 1e-9 * c->metrics.log_rmse);
     EXPECT_NEAR(a->metrics.bic, c->metrics.bic, 1e-9 * std::abs(c->metrics.bic));
+  }
+}
+
+// Whole Lambert + GGX fits (the bench's plastic-ggx and a near mirror to 89.5°): the
+// hand-written path with the own LM and the Jets reach the same optimum.
+TEST(FitterAnalytic, GgxFitsGiveTheSameAnswerOnEveryPath) {
+  const Model m = model("lambert+ggx");
+  for (const auto& [truth, theta_max, sigma] :
+       std::vector<std::tuple<std::vector<double>, double, bool>>{{{0.3, 0.6, 0.12}, 85, false},
+                                                                  {{0.02, 0.8, 0.01}, 89.5, true},
+                                                                  {{0.2, 0.4, 0.5}, 89.5, false}}) {
+    const FitData d = bench_like(m, truth, 20000, theta_max, sigma);
+    FitOptions fast;
+    FitOptions jets;
+    jets.analytic_derivatives = false;
+    const auto a = fit(m, d, fast);
+    const auto c = fit(m, d, jets);
+    ASSERT_TRUE(a && c);
+    SCOPED_TRACE(::testing::Message() << "truth alpha = " << truth[2] << "\n" << a->full_report());
+    EXPECT_THAT(a->solver, HasSubstr("normal-equations Levenberg-Marquardt"));
+    EXPECT_THAT(a->solver, HasSubstr("hand-written Jacobian"));
+    EXPECT_THAT(c->solver, HasSubstr("Jets on all"));
+    EXPECT_EQ(a->termination, "CONVERGENCE");
+    EXPECT_TRUE(a->covariance_ok && c->covariance_ok);
+    EXPECT_NEAR(a->final_cost, c->final_cost, 1e-10 * c->final_cost);
+    for (std::size_t j = 0; j < 3; ++j) {
+      EXPECT_NEAR(a->params[j], c->params[j], 1e-7 * c->params[j]) << a->names[j];
+      EXPECT_NEAR(a->stderrs[j], c->stderrs[j], 1e-5 * c->stderrs[j]) << a->names[j];
+      EXPECT_NEAR(a->params[j], truth[j], 6 * a->stderrs[j]) << a->names[j];
+    }
   }
 }
 

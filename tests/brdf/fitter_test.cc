@@ -267,9 +267,10 @@ TEST(Fitter, ReportsSayWhatHappened) {
   const std::string full = s->full_report();
   EXPECT_THAT(full, HasSubstr("loss log"));
   EXPECT_THAT(full, HasSubstr("refined to"));
-  // Lambert + GGX has no hand-written Jacobian: the Jets of its template, with Ceres.
-  EXPECT_EQ(s->solver, "Ceres DENSE_QR, Jets");
-  EXPECT_THAT(full, HasSubstr("solver: Ceres DENSE_QR, Jets"));
+  // Lambert + GGX has a hand-written Jacobian (brdf/src/fitter_analytic.h), with Ceres on
+  // these 800 samples (no refinement on a larger set).
+  EXPECT_EQ(s->solver, "Ceres DENSE_QR, hand-written Jacobian");
+  EXPECT_THAT(full, HasSubstr("solver: Ceres DENSE_QR, hand-written Jacobian"));
 }
 
 }  // namespace
