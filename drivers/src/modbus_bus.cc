@@ -190,15 +190,21 @@ Result<void> ModbusBus::transact(int unit, Op op, std::uint16_t address, int cou
             close_turn();
             break;
           case ModbusErrorClass::kTransient:
-            // A reply may still be on its way: this attempt's, late, or the rest of a corrupt
-            // frame. Wait one response timeout on the bus (as libmodbus's own
+            if (config_.kind == ModbusBusConfig::Kind::kTcp &&
+                (last_errno == ETIMEDOUT || last_errno == EMBBADDATA)) {
+              // A reply that did not come in time may still come on this connection, and the
+              // next attempt would read it first (libmodbus can only refuse it for its
+              // transaction id, and then the attempt's own reply is lost too). A new
+              // connection for the next attempt leaves it behind.
+              close_turn();
+              break;
+            }
+            // RTU: a reply may still be on its way: this attempt's, late, or the rest of a
+            // corrupt frame. Wait one response timeout on the bus (as libmodbus's own
             // MODBUS_ERROR_RECOVERY_PROTOCOL does), then discard whatever came, so that no
             // later exchange takes it for its own reply: RTU frames carry no transaction id,
             // and a stale reply of the same unit, function and length would pass every check.
-            // On TCP the transaction id tells a stale reply (libmodbus: invalid data), so the
-            // bus drains only once one has been seen.
-            if (config_.kind == ModbusBusConfig::Kind::kRtu ? !is_exception_reply(last_errno)
-                                                             : last_errno == EMBBADDATA)
+            if (config_.kind == ModbusBusConfig::Kind::kRtu && !is_exception_reply(last_errno))
               std::this_thread::sleep_for(
                   std::chrono::duration<double>(config_.response_timeout_s));
             modbus_flush(ctx_);

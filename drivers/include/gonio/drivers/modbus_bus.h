@@ -26,9 +26,9 @@
 // flushes what arrived: a late reply (to this attempt or an earlier one) is discarded rather
 // than read as the answer to the next request. RTU frames carry no transaction id, so this is
 // the only guard there for a reply of the same unit, function and length; it covers replies
-// up to twice the response timeout late. TCP: the transaction id catches a stale reply at
-// any delay (libmodbus checks it: "invalid data"); only then does the exchange drain and
-// flush the same way, and the attempt is retried.
+// up to twice the response timeout late. TCP: after a timeout (or a reply with another
+// transaction id) the connection is closed and the next attempt opens a new one, so that a
+// late reply, arriving on the old connection, can be taken for no later request's.
 #pragma once
 
 #include <condition_variable>
