@@ -514,10 +514,16 @@ Result<void> refine_on_all(const Pass& all, const FitStart& win, Best* best, Fit
   return {};
 }
 
-// Multimodality: a refined start at a different BRDF within 10 % of the best cost.
+// Multimodality: a refined start at a different BRDF within 10 % of the best cost. The
+// starts are compared with the winner where they all ended, on the data they were refined on
+// (the subset, when subsampled): the winner's refinement on all the samples moves it to the
+// optimum of other data, and comparing that with a start's end on the subset would call
+// identical starts different.
 void check_multimodality(const Pass& all, const FitStart& win, FitSummary* out) {
   const Model& model = all.model;
   const FitData& d = all.d;
+  std::vector<double> b = win.final;
+  model.canonicalize(b.data());
   for (const FitStart& s : out->starts) {
     if (!s.refined || &s == &win || !std::isfinite(s.final_cost)) continue;
     if (s.final_cost > 1.1 * win.final_cost + 1e-12) continue;
@@ -526,7 +532,7 @@ void check_multimodality(const Pass& all, const FitStart& win, FitSummary* out) 
     double worst = 0;
     for (std::size_t i = 0; i < d.size(); i += std::max<std::size_t>(1, d.size() / 2000)) {
       const double fa = model.eval(a.data(), d.wi[i], d.wo[i]);
-      const double fb = model.eval(out->params.data(), d.wi[i], d.wo[i]);
+      const double fb = model.eval(b.data(), d.wi[i], d.wo[i]);
       worst = std::max(worst, std::abs(fa - fb) / (all.o.epsilon + std::abs(fb)));
     }
     if (worst > 1e-2) {
@@ -534,8 +540,7 @@ void check_multimodality(const Pass& all, const FitStart& win, FitSummary* out) 
       out->multimodality = fmt::format(
           "starts disagree: cost {:.6g} at ({}) against {:.6g} at ({}); their BRDFs differ by "
           "up to {:.1f} % on the data",
-          win.final_cost, fmt_params(model, out->params), s.final_cost, fmt_params(model, a),
-          100 * worst);
+          win.final_cost, fmt_params(model, b), s.final_cost, fmt_params(model, a), 100 * worst);
       break;
     }
   }

@@ -81,6 +81,38 @@ TEST(Fitter, LambertIsFittedExactlyWithAStandardError) {
   EXPECT_LT(s->metrics.rmse, 1e-12);
 }
 
+// Lambert alone on data far from Lambertian (a glossy lobe, residuals of tens of σ),
+// subsampled: a one-parameter problem whose minimum has a closed form. With the log loss and
+// σ, r_i = s_i (log(ε + ρ/π) − log(ε + f_i)), s_i = (ε + f_i)/σ_i, so the cost is least at
+// log(ε + ρ/π) = Σ s_i² log(ε + f_i) / Σ s_i². The fit must end there, and its identical
+// starts must not be reported as disagreeing. "There" is to a thousandth of the standard
+// error: the function tolerance stops a cost of 10⁷ within 10⁻⁷ of it, far below the noise.
+TEST(Fitter, LambertAloneConvergesToItsClosedFormMinimum) {
+  const Model glossy = model("lambert+ggx");
+  FitData d = synthetic(glossy, {0.5, 0.6, 0.1}, 20000, 0.5, 0.15);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0, 0.02);
+  for (double& f : d.f) {
+    d.sigma.push_back(0.02 * f);
+    f *= 1 + g(rng);
+  }
+  const FitOptions o;
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double s = (o.epsilon + d.f[i]) / d.sigma[i];
+    num += s * s * std::log(o.epsilon + d.f[i]);
+    den += s * s;
+  }
+  const double rho = kPi * (std::exp(num / den) - o.epsilon);
+  auto s = fit(model("lambert"), d, o);
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_TRUE(s->subsampled);
+  ASSERT_TRUE(s->covariance_ok);
+  EXPECT_NEAR(s->params[0], rho, 1e-3 * s->stderrs[0]) << s->full_report();
+  EXPECT_FALSE(s->multimodal) << s->multimodality;
+  EXPECT_EQ(s->termination, "CONVERGENCE");
+}
+
 TEST(Fitter, NoiseFreeLambertPlusGgxComesBackToItsParameters) {
   const Model m = model("lambert+ggx");
   const std::vector<double> truth = {0.3, 0.6, 0.2};  // rho, ks, alpha
