@@ -201,7 +201,7 @@ Result<brdf::SampleSet> read_store_samples(const std::string& path, const std::s
 // The command line.
 struct Cli {
   std::string samples_path, model_name, output, eval_result, report = "brief";
-  std::string loss = "log", robust = "none";
+  std::string loss = "log", robust;  // robust "": none, or detected by auto
   brdf::FitOptions options;
   ExportRequest req;
   std::string from;
@@ -222,7 +222,9 @@ void add_options(CLI::App& app, Cli& cli) {
   app.add_option("--eval", cli.eval_result,
                  "evaluate this result JSON at the directions of SAMPLES");
   app.add_option("--loss", cli.loss, "log, relative or cosine")->capture_default_str();
-  app.add_option("--robust", cli.robust, "none, huber or cauchy")->capture_default_str();
+  app.add_option("--robust", cli.robust,
+                 "none, huber or cauchy (default: none; with --model auto, Cauchy when the "
+                 "residuals show outliers)");
   app.add_option("--robust-scale", cli.options.robust_scale, "δ of the robust loss")
       ->capture_default_str();
   app.add_option("--epsilon", cli.options.epsilon, "ε of log(ε + f), sr⁻¹")->capture_default_str();
@@ -289,7 +291,7 @@ int complete_fit_options(Cli& cli) {
   if (cli.report != "brief" && cli.report != "full") return fail("--report: brief or full", 2);
   auto l = brdf::parse_fit_loss(cli.loss);
   if (!l) return fail(l.error().message, 2);
-  auto rb = brdf::parse_robust_loss(cli.robust);
+  auto rb = brdf::parse_robust_loss(cli.robust.empty() ? "none" : cli.robust);
   if (!rb) return fail(rb.error().message, 2);
   cli.options.loss = *l;
   cli.options.robust = *rb;
@@ -310,9 +312,10 @@ int fit_model(const Cli& cli, const brdf::FitData& data, Fitted* out) {
   if (cli.model_name == "auto") {
     brdf::SelectionOptions so;
     so.fit = cli.options;
+    so.detect_outliers = cli.robust.empty();  // a --robust given is the user's choice
     auto sel = brdf::select_model(data, so);
     if (!sel) return fail(sel.error().message);
-    out->json = brdf::fit_result_json(*sel);
+    out->json = brdf::fit_result_json(*sel, &data);
     std::fputs(full ? sel->fit.full_report().c_str() : sel->fit.brief_report().c_str(), stderr);
     std::fputs(sel->reason.c_str(), stderr);
     out->model = sel->fit.model;

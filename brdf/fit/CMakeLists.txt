@@ -3,5 +3,6 @@
 # (fit_result.h); docs/fitting.md.
 gonio_add_library(fit
   SOURCES src/fitter.cc src/fitter_starts.cc src/fitter_analytic.cc src/fitter_normal_lm.cc
-          src/model_selection.cc src/fit_result.cc
+          src/model_selection.cc src/cross_validation.cc src/outliers.cc
+          src/fit_result.cc
   PUBLIC_DEPS gonio::brdf Ceres::ceres nlohmann_json::nlohmann_json)

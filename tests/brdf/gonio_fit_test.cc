@@ -124,8 +124,12 @@ TEST_F(GonioFit, AutoKeepsTheSimplestSupportedModelAndSaysWhy) {
   ASSERT_FALSE(j.is_discarded()) << r.out;
   EXPECT_EQ(j["model"], "lambert+ggx");
   EXPECT_EQ(j["selection"]["chosen"], "lambert+ggx");
-  EXPECT_THAT(j["selection"]["reason"].get<std::string>(), HasSubstr("no anisotropy"));
+  EXPECT_THAT(j["selection"]["reason"].get<std::string>(),
+              HasSubstr("not grown: lambert+ggx_aniso "));
   EXPECT_GE(j["selection"]["candidates"].size(), 6u);
+  EXPECT_TRUE(j["selection"]["runner_up"].is_object());
+  EXPECT_GT(j["selection"]["fits"].get<int>(), 6);
+  EXPECT_FALSE(j["selection"]["outliers"]["robust"].get<bool>());
 }
 
 TEST_F(GonioFit, BadInputIsRefusedWithTheRows) {

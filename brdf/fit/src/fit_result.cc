@@ -1,5 +1,8 @@
 #include "gonio/brdf/fit_result.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace gonio::brdf {
 
 using nlohmann::ordered_json;
@@ -39,16 +42,77 @@ ordered_json fit_result_json(const FitSummary& s) {
   return j;
 }
 
-ordered_json fit_result_json(const Selection& selection) {
+namespace {
+
+ordered_json cross_validation_json(const CrossValidation& cv) {
+  return {{"heldout_mean_r2", cv.heldout},
+          {"heldout_se", cv.heldout_se},
+          {"insample_mean_r2", cv.insample},
+          {"heldout_log_rmse", cv.heldout_log_rmse}};
+}
+
+ordered_json candidate_json(const Candidate& c) {
+  ordered_json j = {{"model", c.model},
+                    {"level", c.level},
+                    {"parameters", c.num_parameters},
+                    {"bic", c.summary.metrics.bic},
+                    {"log_rmse", c.summary.metrics.log_rmse}};
+  if (!c.parent.empty()) j["grown_from"] = c.parent;
+  j["cv"] = c.cv ? cross_validation_json(*c.cv) : ordered_json(nullptr);
+  return j;
+}
+
+// The down-weighted samples by index in the data, with their directions in degrees.
+ordered_json outliers_json(const Outliers& o, const FitData* data) {
+  ordered_json j = {{"robust", o.robust},
+                    {"detected", o.detected},
+                    {"reason", o.reason},
+                    {"bulk_scale", o.bulk_scale},
+                    {"tail_fraction", o.tail_fraction},
+                    {"down_weighted", o.down_weighted.size()}};
+  if (!o.robust) return j;
+  ordered_json list = ordered_json::array();
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  for (std::size_t k = 0; k < o.down_weighted.size(); ++k) {
+    const std::size_t i = o.down_weighted[k];
+    ordered_json e = {{"index", i}, {"weight", o.weights[k]}};
+    if (data != nullptr && i < data->size()) {
+      const Vec3<double>& wi = data->wi[i];
+      const Vec3<double>& wo = data->wo[i];
+      e["theta_i"] = std::acos(std::clamp(wi.z, -1.0, 1.0)) * kDeg;
+      e["phi_i"] = std::atan2(wi.y, wi.x) * kDeg;
+      e["theta_o"] = std::acos(std::clamp(wo.z, -1.0, 1.0)) * kDeg;
+      e["phi_o"] = std::atan2(wo.y, wo.x) * kDeg;
+      e["brdf"] = data->f[i];
+    }
+    list.push_back(std::move(e));
+  }
+  j["samples"] = std::move(list);
+  return j;
+}
+
+}  // namespace
+
+ordered_json fit_result_json(const Selection& selection, const FitData* data) {
   ordered_json j = fit_result_json(selection.fit);
   ordered_json cands = ordered_json::array();
   for (const auto& c : selection.candidates)
-    cands.push_back({{"model", c.model},
-                     {"level", c.level},
-                     {"bic", c.summary.metrics.bic},
-                     {"log_rmse", c.summary.metrics.log_rmse}});
-  j["selection"] = {
-      {"chosen", selection.chosen}, {"reason", selection.reason}, {"candidates", cands}};
+    cands.push_back(candidate_json(c));
+  ordered_json runner = nullptr;
+  if (const Candidate* r = selection.candidate(selection.runner_up); r != nullptr)
+    runner = candidate_json(*r);
+  j["selection"] = {{"chosen", selection.chosen},
+                    {"criterion", "held-out error (k-fold by incident direction), BIC beside it"},
+                    {"runner_up", runner},
+                    {"bic_choice", selection.bic_choice},
+                    {"screened_on", selection.screened_on},
+                    {"cross_validated_on", selection.cross_validated_on},
+                    {"folds", selection.folds},
+                    {"fits", selection.fits},
+                    {"time_s", selection.time_s},
+                    {"reason", selection.reason},
+                    {"outliers", outliers_json(selection.outliers, data)},
+                    {"candidates", cands}};
   return j;
 }
 

@@ -697,6 +697,20 @@ FitMetrics evaluate_metrics(const Model& model, const std::vector<double>& param
   return metrics_of(pass, params);
 }
 
+std::vector<double> fit_residuals(const Model& model, const std::vector<double>& params,
+                                  const FitData& d, const FitOptions& o, bool robust) {
+  const int threads = thread_count(o);
+  const internal::SampleTermsVector terms = internal::sample_terms(d, o, threads);
+  std::vector<double> r(d.size());
+  parallel_chunks(d.size(), 1 << 12, threads, [&](std::size_t, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double m = model.eval(params.data(), d.wi[i], d.wo[i]);
+      r[i] = robust ? internal::residual(m, terms[i], o) : internal::raw_residual(m, terms[i], o);
+    }
+  });
+  return r;
+}
+
 Result<FitSummary> fit(const Model& model, const FitData& d, const FitOptions& o) {
   GONIO_TRY(o.validate());
   const auto t0 = Clock::now();

@@ -58,7 +58,7 @@ Result<RunFit> fit_samples(const brdf::SampleSet& samples, const std::string& mo
     so.fit = options;
     auto sel = brdf::select_model(*data, so);
     if (!sel) return tl::unexpected(std::move(sel.error()));
-    return RunFit{brdf::fit_result_json(*sel), sel->fit.model, sel->fit.params};
+    return RunFit{brdf::fit_result_json(*sel, &*data), sel->fit.model, sel->fit.params};
   }
   auto model = brdf::make_model(model_name);
   if (!model) return tl::unexpected(std::move(model.error()));

@@ -1,7 +1,7 @@
 # The fitter, model selection and the fit result JSON.
 gonio_add_test(brdf_fitter_test SOURCES fitter_test.cc LABEL unit DEPS gonio::fit)
 gonio_add_test(brdf_model_selection_test SOURCES model_selection_test.cc LABEL unit
-               DEPS gonio::fit)
+               DEPS gonio::fit gonio_brdf_testing)
 gonio_add_test(api_fit_result_test SOURCES fit_result_test.cc LABEL unit DEPS gonio::fit)
 add_dependencies(api_fit_result_test gonio-fit)
 

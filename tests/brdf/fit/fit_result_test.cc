@@ -3,6 +3,7 @@
 // model and for --model auto, so that the API's export (which calls it) is gonio-fit's.
 #include "gonio/brdf/fit_result.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -96,7 +97,11 @@ TEST_F(FitResult, AutoSelectionTooByteForByte) {
   double time_s = 0;
   const std::string cli = gonio_fit("auto", &time_s);
   sel->fit.time_s = time_s;
-  ordered_json j = brdf::fit_result_json(*sel);
+  sel->time_s = ordered_json::parse(cli).at("selection").at("time_s").get<double>();
+  // The reason's last line gives the selection's time too.
+  const std::string timed = fmt::format(" in {:.2f} s (", sel->time_s);
+  sel->reason = std::regex_replace(sel->reason, std::regex(R"( in [0-9.]+ s \()"), timed);
+  ordered_json j = brdf::fit_result_json(*sel, &data_);
   j["samples"] = samples_;
   EXPECT_EQ(cli, j.dump(2) + "\n");
   EXPECT_EQ(j["selection"]["chosen"], j["model"]);

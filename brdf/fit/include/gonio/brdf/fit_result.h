@@ -4,7 +4,13 @@
 //   {"model", "params": {name: value}, "stderr": {name: σ | null}, ["stderr_note"],
 //    "metrics": {"n", "rmse", "log_rmse", "max_rel_err", "bic"}, "time_s", "termination",
 //    "iterations", "final_cost", "loss": {"kind", "epsilon", "robust", "robust_scale"},
-//    ["multimodality"], ["notes"], ["selection": {"chosen", "reason", "candidates"}]}
+//    ["multimodality"], ["notes"], ["selection": {"chosen", "criterion", "runner_up",
+//    "bic_choice", "screened_on", "cross_validated_on", "folds", "fits", "time_s", "reason",
+//    "outliers": {"robust", "detected", "reason", "bulk_scale", "tail_fraction",
+//    "down_weighted", ["samples": [{"index", "weight", "theta_i", "phi_i", "theta_o", "phi_o",
+//    "brdf"}]]}, "candidates": [{"model", "level", "parameters", "bic", "log_rmse",
+//    ["grown_from"], "cv": null | {"heldout_mean_r2", "heldout_se", "insample_mean_r2",
+//    "heldout_log_rmse"}}]}]}
 //
 // and then where the samples came from, which the caller adds: "samples" (a file name) or
 // "store" (store_source_json). Keys keep this order (nlohmann::ordered_json), so the text
@@ -23,9 +29,12 @@ namespace gonio::brdf {
 
 // The result of one fit.
 nlohmann::ordered_json fit_result_json(const FitSummary& summary);
-// The result of `--model auto`: the chosen fit's result and "selection" (the chosen model,
-// the reasons, and each candidate's model, level, BIC and log RMSE).
-nlohmann::ordered_json fit_result_json(const Selection& selection);
+// The result of `--model auto`: the chosen fit's result and "selection" (model_selection.h:
+// the choice, the runner-up, BIC's choice, the reasons, the outliers, and each candidate's
+// screening BIC and, for the finalists, its cross-validation). With the data the selection
+// ran on, the down-weighted samples are listed with their directions and values; without,
+// by index only.
+nlohmann::ordered_json fit_result_json(const Selection& selection, const FitData* data = nullptr);
 
 // A run of goniod's store as the source of a fit's samples ("store" in the result).
 struct StoreSource {

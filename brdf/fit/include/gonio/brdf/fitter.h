@@ -167,4 +167,10 @@ Result<FitSummary> fit(const Model& model, const FitData& data, const FitOptions
 FitMetrics evaluate_metrics(const Model& model, const std::vector<double>& params,
                             const FitData& data, const FitOptions& options);
 
+// Each sample's residual at `params` in the fit's space (FitOptions::loss, σ and weights), with
+// the robust loss applied (r ← sign(r)·sqrt(ρ(r²)), so that r² is the sample's share of the
+// cost) when `robust`, without it otherwise.
+std::vector<double> fit_residuals(const Model& model, const std::vector<double>& params,
+                                  const FitData& data, const FitOptions& options, bool robust);
+
 }  // namespace gonio::brdf
