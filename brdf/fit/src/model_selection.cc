@@ -414,19 +414,24 @@ Result<Selection> Search::run() {
   }
   const std::vector<std::size_t> finals = finalists();
   out_.bic_choice = out_.candidates[finals.front()].model;
+  const auto t1 = Clock::now();
   GONIO_TRY(cross_validate(finals));
+  const auto t2 = Clock::now();
   const std::size_t chosen = choose(finals);
   out_.reason += fmt::format("chosen: {} by held-out error{}\n", out_.candidates[chosen].model,
                              out_.bic_choice == out_.candidates[chosen].model
                                  ? "; BIC agrees"
                                  : fmt::format("; BIC would choose {}", out_.bic_choice));
   GONIO_TRY(final_fit(chosen));
-  out_.time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const auto t3 = Clock::now();
+  const auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+  out_.time_s = seconds(t0, t3);
   out_.reason += fmt::format(
-      "{} fits in {:.2f} s ({} candidates screened on {} samples, {} "
-      "cross-validated in {} folds on {})\n",
-      out_.fits, out_.time_s, out_.candidates.size(), out_.screened_on, finals.size(), out_.folds,
-      out_.cross_validated_on);
+      "{} fits in {:.2f} s: {} candidates screened on {} samples ({:.2f} s), {} "
+      "cross-validated in {} folds on {} ({:.2f} s), the final fit on {} ({:.2f} s)\n",
+      out_.fits, out_.time_s, out_.candidates.size(), out_.screened_on, seconds(t0, t1),
+      finals.size(), out_.folds, out_.cross_validated_on, seconds(t1, t2), data_.size(),
+      seconds(t2, t3));
   return std::move(out_);
 }
 

@@ -99,8 +99,19 @@ TEST_F(FitResult, AutoSelectionTooByteForByte) {
   sel->fit.time_s = time_s;
   sel->time_s = ordered_json::parse(cli).at("selection").at("time_s").get<double>();
   // The reason's last line gives the selection's time too.
-  const std::string timed = fmt::format(" in {:.2f} s (", sel->time_s);
-  sel->reason = std::regex_replace(sel->reason, std::regex(R"( in [0-9.]+ s \()"), timed);
+  // The reason's last line has the times of the selection's phases, which differ between two
+  // runs: it must be the same without its numbers, and is then taken from gonio-fit's.
+  const auto last_line = [](const std::string& r) {
+    return r.substr(r.rfind('\n', r.size() - 2) + 1);
+  };
+  const auto without_numbers = [](const std::string& t) {
+    return std::regex_replace(t, std::regex("[0-9.]+ s\\b"), "T s");
+  };
+  const std::string cli_reason =
+      ordered_json::parse(cli).at("selection").at("reason").get<std::string>();
+  EXPECT_EQ(without_numbers(last_line(cli_reason)), without_numbers(last_line(sel->reason)));
+  sel->reason.resize(sel->reason.size() - last_line(sel->reason).size());
+  sel->reason += last_line(cli_reason);
   ordered_json j = brdf::fit_result_json(*sel, &data_);
   j["samples"] = samples_;
   EXPECT_EQ(cli, j.dump(2) + "\n");
