@@ -75,3 +75,9 @@ target_compile_definitions(gonio-bench-daemon PRIVATE GONIO_BENCH_DATA_DIR="${GO
 # link the test support library, which needs GoogleTest.
 target_include_directories(gonio-bench-daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
 add_dependencies(gonio-bench-daemon gonio-sim)
+
+# gonio-bench-samples: wall time of reading a 200 000-row sample file (read_sample_file, path
+# to SampleSet) and of make_fit_data on it, min and median of repeated reads.
+gonio_add_program(gonio-bench-samples
+  SOURCES sample_read_bench.cc machine_info.cc sample_stats.cc
+  DEPS gonio::fit gonio::common CLI11::CLI11 fmt::fmt)
