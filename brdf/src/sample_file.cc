@@ -1,16 +1,22 @@
 #include "gonio/brdf/sample_file.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <array>
-#include <charconv>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <optional>
-#include <sstream>
+#include <system_error>
+#include <thread>
 
 #include "gonio/common/text.h"
 
@@ -95,14 +101,12 @@ struct Header {
   int at(Column c) const { return index[static_cast<std::size_t>(c)]; }
 };
 
-// A comment line: refused when it is the version line of another format_version.
-Result<void> check_comment(std::string_view content, const std::string& origin,
-                           std::size_t line_no) {
+// A comment line: refused when it is the version line of another format_version (the
+// message, without the origin and line, which the caller adds).
+std::optional<std::string> bad_version_line(std::string_view content) {
   if (content.substr(0, 24) == "# gonio samples format_v" && content != kVersionLine)
-    return make_error(ErrorCode::kInvalidArgument,
-                      "{}: line {}: \"{}\": this gonio reads format_version=1 only", origin,
-                      line_no, content);
-  return {};
+    return fmt::format("\"{}\": this gonio reads format_version=1 only", content);
+  return std::nullopt;
 }
 
 // The header row: every column named once, the four angles present (and brdf when it is
@@ -151,43 +155,6 @@ Result<Header> parse_header(const std::vector<std::string>& fields, std::size_t 
   return h;
 }
 
-// One numeric field of a row into *out, when the header has column c: a finite number in
-// [lo, hi] (or (lo, hi]), else a message in *row_errors.
-void read_number(const std::vector<std::string>& fields, const Header& h, Column c, double lo,
-                 double hi, bool lo_open, double* out, std::vector<std::string>* row_errors) {
-  const int at = h.at(c);
-  if (at < 0) return;
-  const std::string& raw = fields[static_cast<std::size_t>(at)];
-  const std::string_view name = kColumnNames[static_cast<std::size_t>(c)];
-  const auto v = parse_double(raw);
-  if (!v) {
-    row_errors->push_back(fmt::format("{} = \"{}\": not a number", name, raw));
-  } else if (!std::isfinite(*v)) {
-    row_errors->push_back(fmt::format("{} = {}: not a finite number", name, raw));
-  } else if (*v < lo || *v > hi || (lo_open && *v == lo)) {
-    row_errors->push_back(
-        fmt::format("{} = {}: must be in {}{}, {}]", name, raw, lo_open ? "(" : "[", lo, hi));
-  } else {
-    *out = *v;
-  }
-}
-
-// The sample of a data row; its problems, if any, in *row_errors.
-Sample read_row(const std::vector<std::string>& fields, const Header& h, const SampleSet& set,
-                const SampleReadOptions& options, std::vector<std::string>* row_errors) {
-  Sample s;
-  const double t = options.max_theta_deg;
-  read_number(fields, h, kThetaI, 0, t, false, &s.theta_i_deg, row_errors);
-  read_number(fields, h, kPhiI, -360, 360, false, &s.phi_i_deg, row_errors);
-  read_number(fields, h, kThetaO, 0, t, false, &s.theta_o_deg, row_errors);
-  read_number(fields, h, kPhiO, -360, 360, false, &s.phi_o_deg, row_errors);
-  if (set.has_brdf) read_number(fields, h, kBrdf, 0, HUGE_VAL, false, &s.brdf, row_errors);
-  if (set.has_sigma) read_number(fields, h, kSigma, 0, HUGE_VAL, true, &s.sigma, row_errors);
-  if (set.has_weight) read_number(fields, h, kWeight, 0, HUGE_VAL, false, &s.weight, row_errors);
-  if (set.has_channel) s.channel = fields[static_cast<std::size_t>(h.at(kChannel))];
-  return s;
-}
-
 // The bad rows of a file: all counted, the first max_listed described.
 struct BadRows {
   explicit BadRows(std::size_t max) : max_listed(max) {}
@@ -212,14 +179,326 @@ struct BadRows {
   }
 };
 
-}  // namespace
+// How each numeric column of a data row is read: the field it is in, the range it must lie in
+// and where it goes in the Sample. One table, built from the header, serves the fast path and
+// read_row, which describes a bad row, so that both accept exactly the same values.
+struct NumberColumn {
+  Column column;
+  std::size_t field;
+  double lo, hi;
+  bool lo_open;  // (lo, hi] rather than [lo, hi]
+  double Sample::*member;
+};
 
-Result<SampleSet> parse_samples(std::string_view text, std::string origin,
-                                const SampleReadOptions& options) {
-  SampleSet set;
-  set.origin = std::move(origin);
-  std::optional<Header> header;
+struct RowPlan {
+  std::vector<NumberColumn> numbers;  // in the order of their messages
+  int channel = -1;                   // the channel's field, -1: none
+  std::vector<std::size_t> extras;    // the fields of the extra columns, in file order
+  std::size_t fields = 0;             // fields a row must have
+};
+
+RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions& options) {
+  RowPlan plan;
+  const double t = options.max_theta_deg;
+  auto add = [&](Column c, double lo, double hi, bool lo_open, double Sample::*member) {
+    plan.numbers.push_back({c, static_cast<std::size_t>(h.at(c)), lo, hi, lo_open, member});
+  };
+  add(kThetaI, 0, t, false, &Sample::theta_i_deg);
+  add(kPhiI, -360, 360, false, &Sample::phi_i_deg);
+  add(kThetaO, 0, t, false, &Sample::theta_o_deg);
+  add(kPhiO, -360, 360, false, &Sample::phi_o_deg);
+  if (set.has_brdf) add(kBrdf, 0, HUGE_VAL, false, &Sample::brdf);
+  if (set.has_sigma) add(kSigma, 0, HUGE_VAL, true, &Sample::sigma);
+  if (set.has_weight) add(kWeight, 0, HUGE_VAL, false, &Sample::weight);
+  if (set.has_channel) plan.channel = h.at(kChannel);
+  for (int e : h.extra_index)
+    plan.extras.push_back(static_cast<std::size_t>(e));
+  plan.fields = h.fields;
+  return plan;
+}
+
+bool in_range(double v, const NumberColumn& n) {
+  return !(v < n.lo || v > n.hi || (n.lo_open && v == n.lo));
+}
+
+// One numeric field of a row into *out: a finite number in its range, else a message in
+// *row_errors.
+void read_number(const std::vector<std::string>& fields, const NumberColumn& n, double* out,
+                 std::vector<std::string>* row_errors) {
+  const std::string& raw = fields[n.field];
+  const std::string_view name = kColumnNames[static_cast<std::size_t>(n.column)];
+  const auto v = parse_double(raw);
+  if (!v) {
+    row_errors->push_back(fmt::format("{} = \"{}\": not a number", name, raw));
+  } else if (!std::isfinite(*v)) {
+    row_errors->push_back(fmt::format("{} = {}: not a finite number", name, raw));
+  } else if (!in_range(*v, n)) {
+    row_errors->push_back(
+        fmt::format("{} = {}: must be in {}{}, {}]", name, raw, n.lo_open ? "(" : "[", n.lo, n.hi));
+  } else {
+    *out = *v;
+  }
+}
+
+// The sample of a data row; its problems, if any, in *row_errors.
+Sample read_row(const std::vector<std::string>& fields, const RowPlan& plan,
+                std::vector<std::string>* row_errors) {
+  Sample s;
+  for (const NumberColumn& n : plan.numbers)
+    read_number(fields, n, &(s.*n.member), row_errors);
+  if (plan.channel >= 0) s.channel = fields[static_cast<std::size_t>(plan.channel)];
+  return s;
+}
+
+// gonio::trim, inlined: it runs on every field of every row.
+constexpr bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r';
+}
+std::string_view trim_field(std::string_view s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && is_space(s[b]))
+    ++b;
+  while (e > b && is_space(s[e - 1]))
+    --e;
+  return s.substr(b, e - b);
+}
+
+// The fields of a row without a quote, as views into it, trimmed as split_record trims an
+// unquoted field; false for a row with a quote, which split_record reads.
+bool split_plain(std::string_view line, std::vector<std::string_view>* fields) {
+  fields->clear();
+  if (line.find('"') != std::string_view::npos) return false;
+  std::size_t i = 0;
+  for (;;) {
+    const std::size_t comma = line.find(',', i);
+    if (comma == std::string_view::npos) break;
+    fields->push_back(trim_field(line.substr(i, comma - i)));
+    i = comma + 1;
+  }
+  fields->push_back(trim_field(line.substr(i)));
+  return true;
+}
+
+// The sample of a row of plain fields, when the row is good; false for a row with any
+// problem, which the caller reads again through split_record and read_row to describe it.
+bool read_plain_row(const std::vector<std::string_view>& fields, const RowPlan& plan, Sample* s) {
+  if (fields.size() != plan.fields) return false;
+  for (const NumberColumn& n : plan.numbers) {
+    const auto v = parse_double(fields[n.field]);
+    if (!v || !std::isfinite(*v) || !in_range(*v, n)) return false;
+    (*s).*n.member = *v;
+  }
+  if (plan.channel >= 0) s->channel = fields[static_cast<std::size_t>(plan.channel)];
+  return true;
+}
+
+// A message about one line. Chunk 0 numbers its lines as the file does; a later chunk, whose
+// first line's number is not known while it is read, from 1 (merge_chunks adds its offset).
+struct LineMessage {
+  std::size_t line = 0;
+  std::string message;
+};
+
+// What the reader of a span of data lines found: the good rows in order, the bad rows (all
+// counted, the first max_listed described), or the line that stops the whole read.
+struct RowsRead {
+  std::vector<Sample> samples;
+  std::vector<std::vector<std::string>> extras;
+  std::size_t bad_count = 0;
+  std::vector<LineMessage> bad_listed;
+  std::optional<LineMessage> fatal;
+  std::size_t lines = 0;  // lines read
+};
+
+// What a reader needs besides its text; shared, read-only, by the readers of a parallel read.
+struct RowContext {
+  const RowPlan& plan;
+  const SampleReadOptions& options;
+};
+
+template <typename Describe>
+void add_bad_row(RowsRead* out, std::size_t line_no, const RowContext& cx, Describe&& describe) {
+  ++out->bad_count;
+  if (out->bad_listed.size() < cx.options.max_listed_errors)
+    out->bad_listed.push_back({line_no, describe()});
+}
+
+void add_row(Sample s, std::size_t line_no, std::vector<std::string> extras, RowsRead* out) {
+  s.line = line_no;
+  out->samples.push_back(std::move(s));
+  out->extras.push_back(std::move(extras));
+}
+
+// A row the fast path did not take: quoted fields or a problem, read and described as a
+// row has always been.
+void read_row_in_full(std::string_view line, std::size_t line_no, const RowContext& cx,
+                      RowsRead* out) {
+  auto fields = split_record(line);
+  if (!fields) {
+    out->fatal = LineMessage{line_no, fields.error().message};
+    return;
+  }
+  if (fields->size() != cx.plan.fields) {
+    add_bad_row(out, line_no, cx, [&] {
+      return fmt::format("{} fields, the header has {}", fields->size(), cx.plan.fields);
+    });
+    return;
+  }
+  std::vector<std::string> row_errors;
+  Sample s = read_row(*fields, cx.plan, &row_errors);
+  if (!row_errors.empty()) {
+    add_bad_row(out, line_no, cx, [&] {
+      std::string joined;
+      for (const auto& e : row_errors)
+        joined += (joined.empty() ? "" : ", ") + e;
+      return joined;
+    });
+    return;
+  }
+  std::vector<std::string> extras;
+  for (std::size_t e : cx.plan.extras)
+    extras.push_back((*fields)[e]);
+  add_row(std::move(s), line_no, std::move(extras), out);
+}
+
+// One line after the header: blank, a comment, or a data row (by the fast path when it can).
+void read_data_line(std::string_view line, std::size_t line_no, const RowContext& cx,
+                    std::vector<std::string_view>* scratch, RowsRead* out) {
+  const std::string_view content = trim_field(line);
+  if (content.empty()) return;
+  if (content.front() == '#') {
+    if (auto m = bad_version_line(content)) out->fatal = LineMessage{line_no, std::move(*m)};
+    return;
+  }
+  Sample s;
+  if (split_plain(line, scratch) && read_plain_row(*scratch, cx.plan, &s)) {
+    std::vector<std::string> extras;
+    extras.reserve(cx.plan.extras.size());
+    for (std::size_t e : cx.plan.extras)
+      extras.emplace_back((*scratch)[e]);
+    add_row(std::move(s), line_no, std::move(extras), out);
+    return;
+  }
+  read_row_in_full(line, line_no, cx, out);
+}
+
+// Rows expected in `bytes` of data, from the length of the lines at its start, for one
+// allocation; never more than the most rows the bytes can hold (a stored row has its four
+// angles and a comma between each two fields).
+std::size_t expected_rows(std::string_view data, std::size_t bytes, std::size_t fields) {
+  const std::string_view head = data.substr(0, 64 * 1024);
+  const auto lines = static_cast<std::size_t>(std::count(head.begin(), head.end(), '\n')) + 1;
+  const std::size_t estimate = bytes / std::max<std::size_t>(1, head.size() / lines);
+  return std::min(estimate + estimate / 8 + 16, bytes / (fields + 4) + 1);
+}
+
+// The data lines of `text` (whole lines), the first numbered first_line.
+void read_rows(std::string_view text, std::size_t first_line, std::size_t reserve,
+               const RowContext& cx, RowsRead* out) {
+  out->samples.reserve(reserve);
+  out->extras.reserve(reserve);
+  std::vector<std::string_view> scratch;
+  std::size_t pos = 0;
+  while (pos < text.size() && !out->fatal) {
+    const std::size_t eol = text.find('\n', pos);
+    const std::string_view line = text.substr(pos, eol == std::string_view::npos ? eol : eol - pos);
+    pos = eol == std::string_view::npos ? text.size() : eol + 1;
+    read_data_line(line, first_line + out->lines, cx, &scratch, out);
+    ++out->lines;
+  }
+}
+
+// Where the data is cut for n readers: at line starts only, so that each reader has whole
+// lines. A line longer than a chunk pushes the next cut past it (leaving a chunk empty).
+std::vector<std::size_t> chunk_starts(std::string_view data, std::size_t n) {
+  std::vector<std::size_t> starts = {0};
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::size_t nominal = std::max<std::size_t>(starts.back(), data.size() * k / n);
+    const std::size_t eol = nominal == 0 ? 0 : data.find('\n', nominal - 1);
+    starts.push_back(eol == std::string_view::npos ? data.size() : nominal == 0 ? 0 : eol + 1);
+  }
+  starts.push_back(data.size());
+  return starts;
+}
+
+std::size_t reader_count(std::size_t bytes, const SampleReadOptions& options) {
+  const std::size_t threads = options.threads > 0
+                                  ? static_cast<std::size_t>(options.threads)
+                                  : std::max(1u, std::thread::hardware_concurrency());
+  return std::clamp<std::size_t>(bytes / std::max<std::size_t>(1, options.min_chunk_bytes), 1,
+                                 threads);
+}
+
+// The data lines, after the header at line data_line - 1 or before, split in chunks read in
+// parallel: chunk 0 on this thread, numbered from data_line, the others numbered from 1 (their
+// offsets are known once the chunks before them are read).
+std::vector<RowsRead> read_chunks(std::string_view data, std::size_t data_line,
+                                  const RowContext& cx) {
+  const std::vector<std::size_t> starts = chunk_starts(data, reader_count(data.size(), cx.options));
+  const std::size_t n = starts.size() - 1;
+  auto chunk = [&](std::size_t k) { return data.substr(starts[k], starts[k + 1] - starts[k]); };
+  std::vector<RowsRead> parts(n);
+  auto read_chunk = [&](std::size_t k) {
+    const std::string_view text = chunk(k);
+    read_rows(text, 1, expected_rows(text, text.size(), cx.plan.fields), cx, &parts[k]);
+  };
+  {
+    std::vector<std::jthread> readers;
+    for (std::size_t k = 1; k < n; ++k) {
+      try {
+        readers.emplace_back(read_chunk, k);
+      } catch (const std::system_error&) {
+        read_chunk(k);  // no thread to be had: the same chunk, read here
+      }
+    }
+    // Chunk 0's vectors are the set's, sized for every row, so that they are not moved.
+    read_rows(chunk(0), data_line, expected_rows(data, data.size(), cx.plan.fields), cx, &parts[0]);
+  }
+  return parts;
+}
+
+// The chunks' rows into *set, in order, with their lines numbered in the file; the read's
+// error if a line stopped it or a row is bad, as a serial read would give it.
+Result<void> merge_chunks(std::vector<RowsRead> parts, std::size_t data_line,
+                          const SampleReadOptions& options, SampleSet* set) {
   BadRows bad(options.max_listed_errors);
+  std::size_t next_line = data_line;  // the file's line number of the next chunk's first line
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    RowsRead& p = parts[k];
+    const std::size_t offset = k == 0 ? 0 : next_line - 1;  // added to the chunk's line numbers
+    next_line += p.lines;
+    if (p.fatal)
+      return make_error(ErrorCode::kInvalidArgument, "{}: line {}: {}", set->origin,
+                        p.fatal->line + offset, p.fatal->message);
+    bad.count += p.bad_count;
+    for (const LineMessage& m : p.bad_listed)
+      if (bad.listed.size() < bad.max_listed)
+        bad.listed.push_back(fmt::format("line {}: {}", m.line + offset, m.message));
+    if (k == 0) {
+      set->samples = std::move(p.samples);
+      set->extra_values = std::move(p.extras);
+      continue;
+    }
+    for (Sample& s : p.samples) {
+      s.line += offset;
+      set->samples.push_back(std::move(s));
+    }
+    std::move(p.extras.begin(), p.extras.end(), std::back_inserter(set->extra_values));
+  }
+  if (bad.count > 0) return bad.error(set->origin);
+  return {};
+}
+
+// The lines up to and including the header row: comments, blank lines, the header. The
+// header, and where the data lines begin (offset in the text, line number).
+struct Preamble {
+  Header header;
+  std::size_t data_pos = 0;
+  std::size_t data_line = 0;
+};
+
+Result<Preamble> read_preamble(std::string_view text, const SampleReadOptions& options,
+                               SampleSet* set) {
   std::size_t line_no = 0;
   std::size_t pos = 0;
   while (pos <= text.size()) {
@@ -232,58 +511,68 @@ Result<SampleSet> parse_samples(std::string_view text, std::string origin,
     const std::string_view content = trim(line);
     if (content.empty()) continue;
     if (content.front() == '#') {
-      GONIO_TRY(check_comment(content, set.origin, line_no));
+      if (auto m = bad_version_line(content))
+        return make_error(ErrorCode::kInvalidArgument, "{}: line {}: {}", set->origin, line_no, *m);
       continue;
     }
     auto fields = split_record(line);
     if (!fields)
-      return make_error(ErrorCode::kInvalidArgument, "{}: line {}: {}", set.origin, line_no,
+      return make_error(ErrorCode::kInvalidArgument, "{}: line {}: {}", set->origin, line_no,
                         fields.error().message);
-    if (!header) {
-      auto h = parse_header(*fields, line_no, options, &set);
-      if (!h) return tl::unexpected(h.error());
-      header = std::move(*h);
-      continue;
-    }
-    if (fields->size() != header->fields) {
-      bad.add([&] {
-        return fmt::format("line {}: {} fields, the header has {}", line_no, fields->size(),
-                           header->fields);
-      });
-      continue;
-    }
-    std::vector<std::string> row_errors;
-    Sample s = read_row(*fields, *header, set, options, &row_errors);
-    s.line = line_no;
-    if (!row_errors.empty()) {
-      bad.add([&] {
-        std::string joined;
-        for (const auto& e : row_errors)
-          joined += (joined.empty() ? "" : ", ") + e;
-        return fmt::format("line {}: {}", line_no, joined);
-      });
-      continue;
-    }
-    std::vector<std::string> extras;
-    for (int e : header->extra_index)
-      extras.push_back((*fields)[static_cast<std::size_t>(e)]);
-    set.samples.push_back(std::move(s));
-    set.extra_values.push_back(std::move(extras));
+    auto h = parse_header(*fields, line_no, options, set);
+    if (!h) return tl::unexpected(h.error());
+    return Preamble{std::move(*h), std::min(pos, text.size()), line_no + 1};
   }
-  if (!header)
-    return make_error(ErrorCode::kInvalidArgument,
-                      "{}: no header row (theta_i,phi_i,theta_o,phi_o[,brdf,...])", set.origin);
-  if (bad.count > 0) return bad.error(set.origin);
+  return make_error(ErrorCode::kInvalidArgument,
+                    "{}: no header row (theta_i,phi_i,theta_o,phi_o[,brdf,...])", set->origin);
+}
+
+// A file's bytes, read with one read(2) when its size is known: through a stream, the copies
+// cost as much as the parsing.
+Result<std::string> read_whole_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return make_error(ErrorCode::kIo, "{}: cannot open: {}", path, std::strerror(errno));
+  struct stat st {};
+  const bool sized = ::fstat(fd, &st) == 0 && st.st_size > 0;
+  // One byte more than the size, so that the read that finds the end is the second one.
+  std::string text(sized ? static_cast<std::size_t>(st.st_size) + 1 : 64 * 1024, '\0');
+  std::size_t size = 0;
+  for (;;) {
+    if (size == text.size()) text.resize(2 * text.size());
+    const ssize_t n = ::read(fd, text.data() + size, text.size() - size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int e = errno;
+      ::close(fd);
+      return make_error(ErrorCode::kIo, "{}: read error: {}", path, std::strerror(e));
+    }
+    if (n == 0) break;
+    size += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  text.resize(size);
+  return text;
+}
+
+}  // namespace
+
+Result<SampleSet> parse_samples(std::string_view text, std::string origin,
+                                const SampleReadOptions& options) {
+  SampleSet set;
+  set.origin = std::move(origin);
+  auto preamble = read_preamble(text, options, &set);
+  if (!preamble) return tl::unexpected(preamble.error());
+  const RowPlan plan = row_plan(preamble->header, set, options);
+  const RowContext cx{plan, options};
+  auto parts = read_chunks(text.substr(preamble->data_pos), preamble->data_line, cx);
+  GONIO_TRY(merge_chunks(std::move(parts), preamble->data_line, options, &set));
   return set;
 }
 
 Result<SampleSet> read_sample_file(const std::string& path, const SampleReadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(ErrorCode::kIo, "{}: cannot open: {}", path, std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return make_error(ErrorCode::kIo, "{}: read error", path);
-  return parse_samples(text.str(), path, options);
+  auto text = read_whole_file(path);
+  if (!text) return tl::unexpected(text.error());
+  return parse_samples(*text, path, options);
 }
 
 std::string format_samples(const SampleSet& set) {

@@ -2,9 +2,11 @@
 // (with the offending rows), and that a write/read round trip keeps every value and extra column.
 #include "gonio/brdf/sample_file.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "test_env.h"
@@ -101,7 +103,8 @@ TEST(SampleFile, BadRowsAreAllListedByLineAndNothingIsDropped) {
 
 TEST(SampleFile, LongListsAreCut) {
   std::string text = "theta_i,phi_i,theta_o,phi_o,brdf\n";
-  for (int i = 0; i < 50; ++i) text += "0,0,0,0,-1\n";
+  for (int i = 0; i < 50; ++i)
+    text += "0,0,0,0,-1\n";
   SampleReadOptions o;
   o.max_listed_errors = 3;
   auto r = parse_samples(text, "many.csv", o);
@@ -148,6 +151,255 @@ TEST(SampleFile, WriteThenReadKeepsEveryValue) {
     EXPECT_EQ(set.extra_values[i], back->extra_values[i]);
   }
   EXPECT_EQ(back->extra_columns, set.extra_columns);
+}
+
+// Every value of two reads, for the comparisons of a parallel read with a serial one.
+void expect_same_sets(const SampleSet& a, const SampleSet& b, const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.has_brdf, b.has_brdf);
+  EXPECT_EQ(a.has_sigma, b.has_sigma);
+  EXPECT_EQ(a.has_weight, b.has_weight);
+  EXPECT_EQ(a.has_channel, b.has_channel);
+  EXPECT_EQ(a.extra_columns, b.extra_columns);
+  EXPECT_EQ(a.extra_values, b.extra_values);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Sample& x = a.samples[i];
+    const Sample& y = b.samples[i];
+    EXPECT_EQ(x.theta_i_deg, y.theta_i_deg) << i;
+    EXPECT_EQ(x.phi_i_deg, y.phi_i_deg) << i;
+    EXPECT_EQ(x.theta_o_deg, y.theta_o_deg) << i;
+    EXPECT_EQ(x.phi_o_deg, y.phi_o_deg) << i;
+    EXPECT_EQ(x.brdf, y.brdf) << i;
+    EXPECT_EQ(x.sigma, y.sigma) << i;
+    EXPECT_EQ(x.weight, y.weight) << i;
+    EXPECT_EQ(x.channel, y.channel) << i;
+    EXPECT_EQ(x.line, y.line) << i;
+  }
+}
+
+SampleReadOptions on_threads(int threads, std::size_t min_chunk_bytes = 1) {
+  SampleReadOptions o;
+  o.threads = threads;
+  o.min_chunk_bytes = min_chunk_bytes;
+  return o;
+}
+
+constexpr std::string_view kMixedHeader =
+    "# gonio samples format_version=1\nphi_o,theta_i,phi_i,theta_o,brdf,channel,sigma,weight,"
+    "note\r\n";
+
+// Rows of every kind the reader takes: plain and quoted fields, CRLF, blank and comment lines
+// between the rows, spaces around values, extra columns (under kMixedHeader).
+std::string mixed_rows(int rows) {
+  std::string text;
+  for (int i = 0; i < rows; ++i) {
+    if (i % 7 == 3) text += "\n";
+    if (i % 11 == 5) text += "# a comment, with \"quotes\"\n";
+    if (i % 13 == 8) text += "   \t\r\n";
+    const std::string v = std::to_string(0.37 * i);
+    text += i % 5 == 0 ? "\"" + v + "\", " + v + " ,+1," : "-" + v + "," + v + ",1e0,";
+    text += std::to_string(i % 90) + "," + std::to_string(0.01 * (i + 1)) + ",";
+    text += i % 3 == 0 ? "\"R,G\"" : "550nm";
+    text += "," + std::to_string(0.001 * (i + 1)) + ",0.5,";
+    text += i % 4 == 0 ? "\"say \"\"hi\"\"\"" : "n" + std::to_string(i);
+    text += i % 2 ? "\r\n" : "\n";
+  }
+  return text;
+}
+
+// The line number that a line appended to `text` gets.
+std::size_t next_line(const std::string& text) {
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+}
+
+// The data lines are cut into as many chunks as there are threads, at line starts: whatever
+// the cuts, the rows, their order and their line numbers are those of a serial read.
+TEST(SampleFile, ParallelReadGivesTheRowsOfASerialRead) {
+  const std::string text = std::string(kMixedHeader) + mixed_rows(60);
+  auto serial = parse_samples(text, "mixed.csv", on_threads(1));
+  ASSERT_TRUE(serial) << serial.error().message;
+  ASSERT_EQ(serial->size(), 60u);
+  EXPECT_EQ(serial->samples[0].line, 3u);
+  EXPECT_EQ(serial->extra_values[4][0], "say \"hi\"");
+  EXPECT_EQ(serial->samples[3].channel, "R,G");
+  for (int threads = 2; threads <= 24; ++threads) {
+    auto parallel = parse_samples(text, "mixed.csv", on_threads(threads));
+    ASSERT_TRUE(parallel) << parallel.error().message;
+    expect_same_sets(*serial, *parallel, std::to_string(threads) + " threads");
+  }
+}
+
+TEST(SampleFile, ParallelReadGivesTheErrorsOfASerialRead) {
+  // Bad rows of each kind, spread over the file.
+  std::string text = std::string(kMixedHeader) + mixed_rows(10);
+  const std::size_t weight_line = next_line(text);
+  text += "0,0,0,0,1,x,1,-2,n\n" + mixed_rows(30);
+  const std::size_t nan_line = next_line(text);
+  text += "0,0,0,0,nan,x,1,1,n\n0,0,0,0,1,x,1\n\n0,95,0,0,1,x,1,1,n\n";
+  text += "0,0,0,0,-1,x,1,1,n\n0,0,0,0,abc,x,1,1,n\n# c\n0,0,0,0,1,x,0,1,n\n";
+  SampleReadOptions serial_options = on_threads(1);
+  serial_options.max_listed_errors = 4;
+  auto serial = parse_samples(text, "bad.csv", serial_options);
+  ASSERT_FALSE(serial);
+  const std::string& m = serial.error().message;
+  EXPECT_THAT(m,
+              HasSubstr(fmt::format(
+                  "bad.csv: 7 bad rows: line {}: weight = -2: must be in "
+                  "[0, inf]; line {}: brdf = nan: not a finite number; "
+                  "line {}: 7 fields, the header has 9; line {}: theta_i = 95: must be in [0, 90]",
+                  weight_line, nan_line, nan_line + 1, nan_line + 3)));
+  EXPECT_THAT(m, HasSubstr("; and 3 more"));
+  for (int threads = 2; threads <= 24; ++threads) {
+    SampleReadOptions o = on_threads(threads);
+    o.max_listed_errors = 4;
+    auto parallel = parse_samples(text, "bad.csv", o);
+    ASSERT_FALSE(parallel);
+    EXPECT_EQ(parallel.error().message, m) << threads << " threads";
+  }
+  // A line that stops the read (another format_version, a quote left open) is the error, after
+  // bad rows or before them, in whatever chunk it is.
+  for (const std::string stop : {"# gonio samples format_version=2", "0,0,0,0,\"1,x,1,1,n"}) {
+    const std::string stopped = text + stop + "\n" + mixed_rows(5);
+    auto one = parse_samples(stopped, "stop.csv", on_threads(1));
+    ASSERT_FALSE(one);
+    EXPECT_THAT(one.error().message,
+                HasSubstr(fmt::format("stop.csv: line {}: ", next_line(text))));
+    for (int threads = 2; threads <= 24; ++threads) {
+      auto parallel = parse_samples(stopped, "stop.csv", on_threads(threads));
+      ASSERT_FALSE(parallel);
+      EXPECT_EQ(parallel.error().message, one.error().message) << threads << " threads";
+    }
+  }
+}
+
+TEST(SampleFile, LineLongerThanAChunk) {
+  std::string text = "theta_i,phi_i,theta_o,phi_o,brdf,note\n";
+  for (int i = 0; i < 20; ++i)
+    text += "1,2,3,4,5,short\n";
+  text += "1,2,3,4,5," + std::string(5000, 'x') + "\n";
+  for (int i = 0; i < 20; ++i)
+    text += "1,2,3,4,5,short\n";
+  auto serial = parse_samples(text, "long.csv", on_threads(1));
+  ASSERT_TRUE(serial) << serial.error().message;
+  ASSERT_EQ(serial->size(), 41u);
+  EXPECT_EQ(serial->extra_values[20][0].size(), 5000u);
+  EXPECT_EQ(serial->samples[40].line, 42u);
+  for (int threads : {2, 3, 8, 64}) {
+    auto parallel = parse_samples(text, "long.csv", on_threads(threads, 64));
+    ASSERT_TRUE(parallel) << parallel.error().message;
+    expect_same_sets(*serial, *parallel, std::to_string(threads) + " threads");
+  }
+}
+
+TEST(SampleFile, LastLineWithoutANewline) {
+  for (int threads : {1, 2, 5}) {
+    SCOPED_TRACE(threads);
+    auto r = parse_samples("theta_i,phi_i,theta_o,phi_o,brdf\n0,0,0,0,1\n1,2,3,4,0.5", "end.csv",
+                           on_threads(threads));
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->size(), 2u);
+    EXPECT_EQ(r->samples[1].brdf, 0.5);
+    EXPECT_EQ(r->samples[1].line, 3u);
+    r = parse_samples("theta_i,phi_i,theta_o,phi_o,brdf\r\n0,0,0,0,1\r\n1,2,3,4,0.5\r", "crlf.csv",
+                      on_threads(threads));
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->size(), 2u);
+    EXPECT_EQ(r->samples[1].brdf, 0.5);
+    r = parse_samples("theta_i,phi_i,theta_o,phi_o,brdf\n0,0,0,0,1\n1,2,3,4,-1", "bad_end.csv",
+                      on_threads(threads));
+    ASSERT_FALSE(r);
+    EXPECT_THAT(r.error().message, HasSubstr("bad_end.csv: 1 bad row: line 3: brdf = -1"));
+    r = parse_samples("theta_i,phi_i,theta_o,phi_o,brdf", "header.csv", on_threads(threads));
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->size(), 0u);
+  }
+}
+
+// A number is what std::from_chars reads in full, after one optional '+' and the field's
+// outer spaces: no hex, no digit separators, nothing left over; inf and nan are read and then
+// refused as not finite. Quoted or not, a value reads the same.
+TEST(SampleFile, NumbersAreReadAsTheyAlwaysWere) {
+  struct Case {
+    std::string field;
+    double value;         // when accepted
+    std::string refusal;  // empty: accepted
+  };
+  const std::vector<Case> cases = {
+      {"+1", 1, ""},
+      {" 2 ", 2, ""},
+      {"\t3\r", 3, ""},
+      {"1e1", 10, ""},
+      {"1E-2", 0.01, ""},
+      {".5", 0.5, ""},
+      {"5.", 5, ""},
+      {"0.1000000000000000055511151231257827", 0.1, ""},
+      {"4.9e-324", 4.9e-324, ""},
+      {"0x10", 0, "brdf = \"0x10\": not a number"},
+      {"++1", 0, "brdf = \"++1\": not a number"},
+      {"+", 0, "brdf = \"+\": not a number"},
+      {"1e", 0, "brdf = \"1e\": not a number"},
+      {"1_0", 0, "brdf = \"1_0\": not a number"},
+      {"1 0", 0, "brdf = \"1 0\": not a number"},
+      {"1e400", 0, "brdf = \"1e400\": not a number"},
+      {"", 0, "brdf = \"\": not a number"},
+      {"inf", 0, "brdf = inf: not a finite number"},
+      {"+infinity", 0, "brdf = +infinity: not a finite number"},
+      {"NaN", 0, "brdf = NaN: not a finite number"},
+      {"-0.5", 0, "brdf = -0.5: must be in [0, inf]"},
+  };
+  for (const Case& c : cases) {
+    const bool spaced = c.field.find_first_of(" \t\r") != std::string::npos;
+    for (const std::string& field : {c.field, "\"" + c.field + "\""}) {
+      if (spaced && field.front() == '"') continue;  // spaces inside quotes are kept
+      SCOPED_TRACE(field);
+      auto r = parse_samples("theta_i,phi_i,theta_o,phi_o,brdf\n0,0,0,0," + field + "\n", "n.csv");
+      if (c.refusal.empty()) {
+        ASSERT_TRUE(r) << r.error().message;
+        EXPECT_EQ(r->samples[0].brdf, c.value);
+      } else {
+        ASSERT_FALSE(r);
+        EXPECT_THAT(r.error().message, HasSubstr("line 2: " + c.refusal));
+      }
+    }
+  }
+}
+
+// A file of a few megabytes is read in chunks with the default options.
+TEST(SampleFile, LargeFileReadInParallelAsInSerial) {
+  SampleSet set;
+  set.has_brdf = set.has_sigma = true;
+  set.extra_columns = {"pixels"};
+  for (int i = 0; i < 30000; ++i) {
+    Sample s;
+    s.theta_i_deg = std::fmod(0.0123456789 * i, 90);
+    s.phi_i_deg = std::fmod(1.23456789 * i, 360) - 180;
+    s.theta_o_deg = std::fmod(0.0987654321 * i, 90);
+    s.phi_o_deg = std::fmod(9.87654321 * i, 360) - 180;
+    s.brdf = std::exp(-1e-4 * i) / M_PI;
+    s.sigma = 1e-3 * s.brdf + 1e-9;
+    set.samples.push_back(s);
+    set.extra_values.push_back({std::to_string(i % 97)});
+  }
+  testing::TempDir dir;
+  const std::string path = dir.file("large.csv");
+  ASSERT_TRUE(write_sample_file(path, set));
+  auto serial = read_sample_file(path, on_threads(1));
+  ASSERT_TRUE(serial) << serial.error().message;
+  auto parallel = read_sample_file(path);
+  ASSERT_TRUE(parallel) << parallel.error().message;
+  expect_same_sets(*serial, *parallel, "default options");
+  ASSERT_EQ(parallel->size(), set.size());
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    EXPECT_EQ(parallel->samples[i].theta_i_deg, set.samples[i].theta_i_deg);
+    EXPECT_EQ(parallel->samples[i].brdf, set.samples[i].brdf);
+    EXPECT_EQ(parallel->samples[i].line, i + 3);
+  }
+  // An empty file has no header.
+  testing::write_file(dir.file("empty.csv"), "");
+  auto empty = read_sample_file(dir.file("empty.csv"));
+  ASSERT_FALSE(empty);
+  EXPECT_THAT(empty.error().message, HasSubstr("empty.csv: no header row"));
 }
 
 TEST(SampleFile, MissingFileIsNamed) {

@@ -55,6 +55,11 @@ struct SampleReadOptions {
   // cannot have come from there); 90° is the horizon.
   double max_theta_deg = 90.0;
   std::size_t max_listed_errors = 20;  // the message lists this many rows, then counts
+  // The data rows are read in chunks on this many threads (0: one per core), each chunk at
+  // least min_chunk_bytes long, so that a small file is read on one: the rows, their line
+  // numbers and the messages are the same as a read on one thread.
+  int threads = 0;
+  std::size_t min_chunk_bytes = 1 << 20;
 };
 
 Result<SampleSet> parse_samples(std::string_view text, std::string origin,
