@@ -65,7 +65,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "gonio-bench-samples: %s\n", w.error().message.c_str());
     return 1;
   }
-  gonio::bench::Samples read_ms, fit_data_ms;
+  // The default read (one thread per core) and one on a single thread, in turns.
+  gonio::bench::Samples read_ms, serial_ms, fit_data_ms;
+  gonio::brdf::SampleReadOptions serial;
+  serial.threads = 1;
   for (int r = 0; r < repeats; ++r) {
     auto t0 = Clock::now();
     auto set = gonio::brdf::read_sample_file(path);
@@ -79,6 +82,10 @@ int main(int argc, char** argv) {
     auto data = gonio::brdf::make_fit_data(*set);
     fit_data_ms.add(ms_since(t0));
     if (!data) return 1;
+    t0 = Clock::now();
+    auto one = gonio::brdf::read_sample_file(path, serial);
+    serial_ms.add(ms_since(t0));
+    if (!one || one->size() != rows) return 1;
   }
   const auto bytes = std::filesystem::file_size(path);
   std::filesystem::remove(path);
@@ -89,6 +96,8 @@ int main(int argc, char** argv) {
   fmt::print("| step | min ms | median ms | max ms |\n| --- | ---: | ---: | ---: |\n");
   fmt::print("| read_sample_file | {:.1f} | {:.1f} | {:.1f} |\n", read_ms.min(), read_ms.median(),
              read_ms.max());
+  fmt::print("| read_sample_file, threads = 1 | {:.1f} | {:.1f} | {:.1f} |\n", serial_ms.min(),
+             serial_ms.median(), serial_ms.max());
   fmt::print("| make_fit_data | {:.1f} | {:.1f} | {:.1f} |\n", fit_data_ms.min(),
              fit_data_ms.median(), fit_data_ms.max());
   return 0;
