@@ -657,6 +657,8 @@ Result<FitData> make_fit_data(const SampleSet& samples) {
   d.wi.reserve(n);
   d.wo.reserve(n);
   d.f.reserve(n);
+  if (samples.has_sigma) d.sigma.reserve(n);
+  if (samples.has_weight) d.weight.reserve(n);
   for (const Sample& s : samples.samples) {
     d.wi.push_back(direction_from_angles_deg(s.theta_i_deg, s.phi_i_deg));
     d.wo.push_back(direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg));
