@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -382,6 +384,18 @@ void read_data_line(std::string_view line, std::size_t line_no, const RowContext
   read_row_in_full(line, line_no, cx, out);
 }
 
+// Asks the kernel to back [p, p + bytes) with huge pages where it can (transparent huge pages
+// in madvise mode, as on Debian's and this project's machines): the buffers of a large file
+// are written once each, and in 4 KiB pages their first touches, one page fault each, were a
+// third of the time of a read in a fresh process. Only a hint: nothing changes when refused.
+void prefer_huge_pages(const void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto at = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t begin = (at + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t end = (at + bytes) & ~(kHuge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
 // Rows expected in `bytes` of data, from the length of the lines at its start, for one
 // allocation; never more than the most rows the bytes can hold (a stored row has its four
 // angles and a comma between each two fields).
@@ -397,6 +411,8 @@ void read_rows(std::string_view text, std::size_t first_line, std::size_t reserv
                const RowContext& cx, RowsRead* out) {
   out->samples.reserve(reserve);
   out->extras.reserve(reserve);
+  prefer_huge_pages(out->samples.data(), reserve * sizeof(Sample));
+  prefer_huge_pages(out->extras.data(), reserve * sizeof(out->extras[0]));
   std::vector<std::string_view> scratch;
   std::size_t pos = 0;
   while (pos < text.size() && !out->fatal) {
@@ -535,7 +551,11 @@ Result<std::string> read_whole_file(const std::string& path) {
   struct stat st {};
   const bool sized = ::fstat(fd, &st) == 0 && st.st_size > 0;
   // One byte more than the size, so that the read that finds the end is the second one.
-  std::string text(sized ? static_cast<std::size_t>(st.st_size) + 1 : 64 * 1024, '\0');
+  const std::size_t capacity = sized ? static_cast<std::size_t>(st.st_size) + 1 : 64 * 1024;
+  std::string text;
+  text.reserve(capacity);
+  prefer_huge_pages(text.data(), capacity);
+  text.resize(capacity);
   std::size_t size = 0;
   for (;;) {
     if (size == text.size()) text.resize(2 * text.size());
