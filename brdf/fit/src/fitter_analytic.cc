@@ -1,13 +1,40 @@
 #include "fitter_analytic.h"
 
 #include <cmath>
+#include <limits>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "fitter_parallel.h"
+#include "gonio/brdf/fresnel.h"
 #include "gonio/brdf/internal/math.h"
+#include "gonio/brdf/microfacet.h"
 #include "gonio/brdf/parameter.h"
 
 namespace gonio::brdf::internal {
+
+struct LobeFunctions {
+  std::string name;  // the component's, as the factory gives it (cook_torrance.h)
+  int num_parameters;
+  double (*value)(const double* q, const MicrofacetTerms& t);
+  double (*value_and_gradient)(const double* q, const MicrofacetTerms& t, double* g);
+  // Lambert and this lobe, p = (ρ, q).
+  double (*lambert_value)(const double* p, const MicrofacetTerms& t);
+  double (*lambert_value_and_gradient)(const double* p, const MicrofacetTerms& t, double* g);
+  // Its normal equations, [1] for the plain log loss.
+  double (*lambert_normal_equations[2])(const double* p, const double* dp,
+                                        const MicrofacetTerms* dirs, const SampleTerms* terms,
+                                        const FitOptions& o, std::size_t begin, std::size_t end,
+                                        double* jtj, double* jtr);
+};
+
+namespace {
+
+// The microfacet lobe named as `component`, or null (the table is at the end of this file).
+const LobeFunctions* find_lobe(const Component& component);
+
+}  // namespace
 
 std::optional<AnalyticModel> AnalyticModel::make(const Model& model) {
   if (model.num_parameters() > kMaxAnalyticParameters) return std::nullopt;
@@ -19,46 +46,53 @@ std::optional<AnalyticModel> AnalyticModel::make(const Model& model) {
       a.terms_.push_back({Kind::kLambert, model.offset(c)});
     else if (comp.name() == "blinn_phong" && comp.num_parameters() == 2)
       a.terms_.push_back({Kind::kBlinnPhong, model.offset(c)});
-    // Isotropic GGX with F = 1 only (cook_torrance.h names it "ggx"; its Fresnel and
-    // anisotropic variants have more parameters and other names, and keep the Jets).
-    else if (comp.name() == "ggx" && comp.num_parameters() == 2)
-      a.terms_.push_back({Kind::kGgx, model.offset(c)});
+    // The isotropic microfacet lobes (their anisotropic variants have other names and keep
+    // the Jets).
+    else if (const LobeFunctions* lobe = find_lobe(comp))
+      a.terms_.push_back({Kind::kMicrofacet, model.offset(c), lobe});
     else
       return std::nullopt;
   }
   bool blinn_phong = false;
   for (const Term& t : a.terms_) {
     blinn_phong = blinn_phong || t.kind == Kind::kBlinnPhong;
-    a.ggx_ = a.ggx_ || t.kind == Kind::kGgx;
+    a.microfacet_ = a.microfacet_ || t.kind == Kind::kMicrofacet;
   }
-  if (blinn_phong && a.ggx_) return std::nullopt;  // one kind of per-sample terms a model
+  if (blinn_phong && a.microfacet_) return std::nullopt;  // one kind of per-sample terms a model
   a.lambert_blinn_phong_ = a.terms_.size() == 2 && a.terms_[0].kind == Kind::kLambert &&
                            a.terms_[1].kind == Kind::kBlinnPhong && a.terms_[1].offset == 1;
-  a.lambert_ggx_ = a.terms_.size() == 2 && a.terms_[0].kind == Kind::kLambert &&
-                   a.terms_[1].kind == Kind::kGgx && a.terms_[1].offset == 1;
+  if (a.terms_.size() == 2 && a.terms_[0].kind == Kind::kLambert &&
+      a.terms_[1].kind == Kind::kMicrofacet && a.terms_[1].offset == 1)
+    a.lambert_lobe_ = a.terms_[1].lobe;
   return a;
 }
 
-UninitializedVector<GgxTerms> AnalyticModel::ggx_terms(const FitData& d, int threads) const {
-  UninitializedVector<GgxTerms> out(d.size());
+// As cook_torrance.h and microfacet.h compute the geometry (fitter_microfacet.h).
+UninitializedVector<MicrofacetTerms> AnalyticModel::microfacet_terms(const FitData& d,
+                                                                     int threads) const {
+  UninitializedVector<MicrofacetTerms> out(d.size());
   parallel_chunks(d.size(), 1 << 14, threads, [&](std::size_t, std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Vec3<double>& wi = d.wi[i];
       const Vec3<double>& wo = d.wo[i];
-      GgxTerms& t = out[i];
+      MicrofacetTerms& t = out[i];
       t.above = above_horizon(wi, wo) ? 1.0 : 0.0;
       if (!(t.above > 0)) {
-        t = {0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0};
+        t = {0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0};
         continue;
       }
       const Vec3<double> h = wi + wo;
-      const double hh = dot(h, h);
-      t.sin2_h = (h.x * h.x + h.y * h.y) / hh;
-      t.cos2_h = h.z * h.z / hh;
+      const double hh = dot(h, h), hxy = h.x * h.x + h.y * h.y, hz2 = h.z * h.z;
+      t.sin2_h = hxy / hh;
+      t.cos2_h = hz2 / hh;
+      const bool flat = !(hz2 > 1e-150);  // where Beckmann::d is 0
+      t.tan2_h = flat ? std::numeric_limits<double>::infinity() : hxy / hz2;
+      t.inv_cos4_h = flat ? 0.0 : hh * hh / (hz2 * hz2);
       t.ci = wi.z;
       t.si = wi.x * wi.x + wi.y * wi.y;
       t.co = wo.z;
       t.so = wo.x * wo.x + wo.y * wo.y;
+      t.cos_d = dot(wi, h) / std::sqrt(hh);
     }
   });
   return out;
@@ -109,59 +143,40 @@ inline double lbp_value_and_gradient(const double* p, const DirectionTerms& t, d
   return (0.0 + p[0] * kInvPi) + ks * (n + 8.0) * c * lobe;
 }
 
-// One GGX lobe, q = (k_s, α): ¼ k_s D g_i g_o, as GgxTerms (fitter_analytic.h).
-inline double ggx_value(const double* q, const GgxTerms& t) {
-  const double A = q[1] * q[1];
-  const double w = t.sin2_h + A * t.cos2_h;
-  const double dg = A * kInvPi / (w * w) * (2.0 / (t.ci + std::sqrt(t.ci * t.ci + A * t.si))) *
-                    (2.0 / (t.co + std::sqrt(t.co * t.co + A * t.so)));
-  return 0.25 * q[0] * dg;
-}
-
-// The same with ∂/∂k_s and ∂/∂α in g[0], g[1].
-inline double ggx_value_and_gradient(const double* q, const GgxTerms& t, double* g) {
-  const double a = q[1], A = a * a;
-  const double w = t.sin2_h + A * t.cos2_h;
-  const double si = std::sqrt(t.ci * t.ci + A * t.si), so = std::sqrt(t.co * t.co + A * t.so);
-  const double gi = 2.0 / (t.ci + si), go = 2.0 / (t.co + so);
-  const double dg = A * kInvPi / (w * w) * gi * go;
-  const double m = 0.25 * q[0] * dg;
-  // d log m / dα: D's (2/α)(1 − 2A cos²θ_h / w) = (2/α)(sin²θ_h − A cos²θ_h)/w, each g_v's −α s_v /
-  // (S_v (c_v + S_v)), with 1/(c_v + S_v) = g_v/2.
-  const double dlog =
-      (2.0 / a) * ((t.sin2_h - A * t.cos2_h) / w) - 0.5 * a * (t.si * gi / si + t.so * go / so);
-  g[0] = 0.25 * dg;
-  g[1] = m * dlog;
-  return m;
-}
-
-inline double lggx_value(const double* p, const GgxTerms& t) {
+// Lambert and one microfacet lobe, p = (ρ, q), as the templates sum them (0 + ρ/π, then
+// the lobe).
+template <typename Lobe>
+double lambert_lobe_value(const double* p, const MicrofacetTerms& t) {
   if (!(t.above > 0)) return 0.0;
-  return (0.0 + p[0] * kInvPi) + ggx_value(p + 1, t);
+  return (0.0 + p[0] * kInvPi) + Lobe::value(p + 1, t);
 }
 
-inline double lggx_value_and_gradient(const double* p, const GgxTerms& t, double* g) {
+template <typename Lobe>
+double lambert_lobe_value_and_gradient(const double* p, const MicrofacetTerms& t, double* g) {
   if (!(t.above > 0)) {
-    g[0] = g[1] = g[2] = 0.0;
+    for (int j = 0; j <= Lobe::kNumParameters; ++j)
+      g[j] = 0.0;
     return 0.0;
   }
   g[0] = kInvPi;
-  return (0.0 + p[0] * kInvPi) + ggx_value_and_gradient(p + 1, t, g + 1);
+  return (0.0 + p[0] * kInvPi) + Lobe::value_and_gradient(p + 1, t, g + 1);
 }
 
 }  // namespace
 
-double AnalyticModel::value(const double* p, const GgxTerms& t) const {
-  if (lambert_ggx_) return lggx_value(p, t);
+double AnalyticModel::value(const double* p, const MicrofacetTerms& t) const {
+  if (lambert_lobe_) return lambert_lobe_->lambert_value(p, t);
   if (!(t.above > 0)) return 0.0;
   double total = 0.0;
   for (const Term& term : terms_)
-    total += term.kind == Kind::kLambert ? p[term.offset] * kInvPi : ggx_value(p + term.offset, t);
+    total += term.kind == Kind::kLambert ? p[term.offset] * kInvPi
+                                         : term.lobe->value(p + term.offset, t);
   return total;
 }
 
-double AnalyticModel::value_and_gradient(const double* p, const GgxTerms& t, double* dm_dp) const {
-  if (lambert_ggx_) return lggx_value_and_gradient(p, t, dm_dp);
+double AnalyticModel::value_and_gradient(const double* p, const MicrofacetTerms& t,
+                                         double* dm_dp) const {
+  if (lambert_lobe_) return lambert_lobe_->lambert_value_and_gradient(p, t, dm_dp);
   for (int j = 0; j < num_parameters_; ++j)
     dm_dp[j] = 0.0;
   if (!(t.above > 0)) return 0.0;
@@ -171,7 +186,7 @@ double AnalyticModel::value_and_gradient(const double* p, const GgxTerms& t, dou
       total += p[term.offset] * kInvPi;
       dm_dp[term.offset] = kInvPi;
     } else {
-      total += ggx_value_and_gradient(p + term.offset, t, dm_dp + term.offset);
+      total += term.lobe->value_and_gradient(p + term.offset, t, dm_dp + term.offset);
     }
   }
   return total;
@@ -192,7 +207,7 @@ double AnalyticModel::value(const double* p, const DirectionTerms& t) const {
         total += q[0] * (q[1] + 8.0) * (0.125 * kInvPi) * lobe;
         break;
       }
-      case Kind::kGgx:  // not with these terms (make() keeps the two apart)
+      case Kind::kMicrofacet:  // not with these terms (make() keeps the two apart)
         break;
     }
   }
@@ -227,7 +242,7 @@ double AnalyticModel::value_and_gradient(const double* p, const DirectionTerms& 
         g[1] = ks * c * (lobe + (n + 8.0) * dlobe);
         break;
       }
-      case Kind::kGgx:
+      case Kind::kMicrofacet:
         break;
     }
   }
@@ -238,8 +253,8 @@ AnalyticResiduals::AnalyticResiduals(const Model& model, AnalyticModel analytic,
                                      const FitData& data, const SampleTermsVector& terms,
                                      const FitOptions& options, int threads)
     : model_(model), analytic_(std::move(analytic)), terms_(terms), options_(options) {
-  if (analytic_.uses_ggx())
-    ggx_ = analytic_.ggx_terms(data, threads);
+  if (analytic_.uses_microfacet())
+    microfacet_ = analytic_.microfacet_terms(data, threads);
   else
     directions_ = analytic_.direction_terms(data, threads);
 }
@@ -295,8 +310,9 @@ void AnalyticResiduals::evaluate(const double* u, std::size_t begin, std::size_t
                                  double* jac) const {
   double p[kMaxAnalyticParameters], dp[kMaxAnalyticParameters];
   parameters(u, p, dp);
-  if (analytic_.uses_ggx())
-    evaluate_rows(analytic_, p, dp, ggx_.data(), terms_.data(), options_, begin, end, r, jac);
+  if (analytic_.uses_microfacet())
+    evaluate_rows(analytic_, p, dp, microfacet_.data(), terms_.data(), options_, begin, end, r,
+                  jac);
   else
     evaluate_rows(analytic_, p, dp, directions_.data(), terms_.data(), options_, begin, end, r,
                   jac);
@@ -304,14 +320,14 @@ void AnalyticResiduals::evaluate(const double* u, std::size_t begin, std::size_t
 
 namespace {
 
-// The normal equations of samples [begin, end) of a 3-parameter model (Lambert +
-// Blinn-Phong, Lambert + GGX) whose value and gradient `f` gives, with the residual of the
-// plain log loss inline when kPlainLog (FitLoss::kLog, no robust loss).
-template <bool kPlainLog, typename Terms, typename F>
-double normal_equations3(F f, const double* p, const double* dp, const Terms* dirs,
-                         const SampleTerms* terms, const FitOptions& o, std::size_t begin,
-                         std::size_t end, double* jtj, double* jtr) {
-  constexpr int P = 3;
+// The normal equations of samples [begin, end) of a P-parameter model (Lambert +
+// Blinn-Phong, Lambert + a microfacet lobe) whose value and gradient `f` gives, with the
+// residual of the plain log loss inline when kPlainLog (FitLoss::kLog, no robust loss): the
+// sizes known to the compiler.
+template <int P, bool kPlainLog, typename Terms, typename F>
+double normal_equations_fixed(F f, const double* p, const double* dp, const Terms* dirs,
+                              const SampleTerms* terms, const FitOptions& o, std::size_t begin,
+                              std::size_t end, double* jtj, double* jtr) {
   double cost = 0, a[P][P] = {}, b[P] = {};
   for (std::size_t i = begin; i < end; ++i) {
     double g[P];
@@ -377,6 +393,59 @@ double normal_equations_rows(const AnalyticModel& analytic, const double* p, con
   return 0.5 * cost;
 }
 
+// The normal equations of Lambert + Lobe (normal_equations_fixed).
+template <typename Lobe, bool kPlainLog>
+double lambert_lobe_normal_equations(const double* p, const double* dp, const MicrofacetTerms* dirs,
+                                     const SampleTerms* terms, const FitOptions& o,
+                                     std::size_t begin, std::size_t end, double* jtj, double* jtr) {
+  const auto f = [](const double* q, const MicrofacetTerms& t, double* g) {
+    return lambert_lobe_value_and_gradient<Lobe>(q, t, g);
+  };
+  return normal_equations_fixed<1 + Lobe::kNumParameters, kPlainLog>(f, p, dp, dirs, terms, o,
+                                                                     begin, end, jtj, jtr);
+}
+
+}  // namespace
+
+namespace {
+
+// The functions of the lobe of distribution D (microfacet.h's Ggx or Beckmann) and Fresnel
+// term F (fresnel.h's policies), named as CookTorrance<D, false, F> names itself.
+template <typename D, MicrofacetDistribution kD, typename F, FresnelTerm kF>
+LobeFunctions lobe_functions() {
+  using Lobe = MicrofacetLobe<kD, kF>;
+  static_assert(Lobe::kNumParameters == 2 + F::kNumParameters);
+  return {
+      std::string(D::kName) + F::kSuffix,
+      Lobe::kNumParameters,
+      &Lobe::value,
+      &Lobe::value_and_gradient,
+      &lambert_lobe_value<Lobe>,
+      &lambert_lobe_value_and_gradient<Lobe>,
+      {&lambert_lobe_normal_equations<Lobe, false>, &lambert_lobe_normal_equations<Lobe, true>}};
+}
+
+template <typename D, MicrofacetDistribution kD>
+void add_lobes(std::vector<LobeFunctions>* out) {
+  out->push_back(lobe_functions<D, kD, NoFresnel, FresnelTerm::kNone>());
+  out->push_back(lobe_functions<D, kD, SchlickFresnel, FresnelTerm::kSchlick>());
+  out->push_back(lobe_functions<D, kD, DielectricFresnel, FresnelTerm::kDielectric>());
+  out->push_back(lobe_functions<D, kD, ConductorFresnel, FresnelTerm::kConductor>());
+}
+
+const LobeFunctions* find_lobe(const Component& component) {
+  static const std::vector<LobeFunctions> lobes = [] {
+    std::vector<LobeFunctions> out;
+    add_lobes<Ggx, MicrofacetDistribution::kGgx>(&out);
+    add_lobes<Beckmann, MicrofacetDistribution::kBeckmann>(&out);
+    return out;
+  }();
+  for (const LobeFunctions& lobe : lobes)
+    if (component.name() == lobe.name && component.num_parameters() == lobe.num_parameters)
+      return &lobe;
+  return nullptr;
+}
+
 }  // namespace
 
 double AnalyticResiduals::normal_equations(const double* u, std::size_t begin, std::size_t end,
@@ -388,23 +457,17 @@ double AnalyticResiduals::normal_equations(const double* u, std::size_t begin, s
     const auto f = [](const double* q, const DirectionTerms& t, double* g) {
       return lbp_value_and_gradient(q, t, g);
     };
-    return plain_log ? normal_equations3<true>(f, p, dp, directions_.data(), terms_.data(),
-                                               options_, begin, end, jtj, jtr)
-                     : normal_equations3<false>(f, p, dp, directions_.data(), terms_.data(),
-                                                options_, begin, end, jtj, jtr);
+    return plain_log ? normal_equations_fixed<3, true>(f, p, dp, directions_.data(), terms_.data(),
+                                                       options_, begin, end, jtj, jtr)
+                     : normal_equations_fixed<3, false>(f, p, dp, directions_.data(), terms_.data(),
+                                                        options_, begin, end, jtj, jtr);
   }
-  if (analytic_.is_lambert_ggx() && jtj != nullptr) {
-    const auto f = [](const double* q, const GgxTerms& t, double* g) {
-      return lggx_value_and_gradient(q, t, g);
-    };
-    return plain_log ? normal_equations3<true>(f, p, dp, ggx_.data(), terms_.data(), options_,
-                                               begin, end, jtj, jtr)
-                     : normal_equations3<false>(f, p, dp, ggx_.data(), terms_.data(), options_,
-                                                begin, end, jtj, jtr);
-  }
-  if (analytic_.uses_ggx())
-    return normal_equations_rows(analytic_, p, dp, ggx_.data(), terms_.data(), options_, begin, end,
-                                 jtj, jtr);
+  if (analytic_.is_lambert_microfacet() && jtj != nullptr)
+    return analytic_.lambert_lobe()->lambert_normal_equations[plain_log ? 1 : 0](
+        p, dp, microfacet_.data(), terms_.data(), options_, begin, end, jtj, jtr);
+  if (analytic_.uses_microfacet())
+    return normal_equations_rows(analytic_, p, dp, microfacet_.data(), terms_.data(), options_,
+                                 begin, end, jtj, jtr);
   return normal_equations_rows(analytic_, p, dp, directions_.data(), terms_.data(), options_, begin,
                                end, jtj, jtr);
 }

@@ -1,34 +1,36 @@
-// Hand-written derivatives for the common few-parameter models: sums of Lambert and
-// Blinn-Phong components (lambert+blinn_phong, blinn_phong, ...) and sums of Lambert and
-// isotropic GGX without Fresnel (lambert+ggx, ggx, ...), in the fitter's
-// unconstrained variables u (identity for the scales, log for the exponent). Every other
-// model uses the Jets of its template (fitter.cc), which stay the reference: the values here
-// are the same expressions in the same order as lambert.h and blinn_phong.h, so both paths
-// give bit-identical model values (GGX: the same formula regrouped, within a few ulps), and
-// tests/brdf/fitter_analytic_test.cc checks the derivatives with ceres::GradientChecker.
+// Hand-written derivatives for the common few-parameter models, in the fitter's
+// unconstrained variables u (identity for the scales, log for exponents and roughnesses,
+// logistic for the bounded Fresnel parameters): sums of Lambert and Blinn-Phong components
+// (lambert+blinn_phong, blinn_phong, ...), and sums of Lambert and isotropic microfacet
+// lobes, GGX or Beckmann, each with or without a Fresnel term (lambert+ggx,
+// lambert+ggx_schlick, lambert+ggx_schlick+ggx, lambert+beckmann_conductor, ...; the lobes
+// are fitter_microfacet.h's). Every other model uses the Jets of its template (fitter.cc),
+// among them a model with both Blinn-Phong and microfacet lobes: the two kinds keep
+// different per-sample terms (DirectionTerms, MicrofacetTerms), and a sum of both is rare
+// enough not to pay for a third; likewise the anisotropic lobes and Ward. The Jets stay the
+// reference: the values here are the same expressions in the same order as lambert.h and
+// blinn_phong.h, so both paths give bit-identical model values (the microfacet lobes: the
+// same formulas regrouped, within a few ulps), and tests/brdf/fit/fitter_analytic_test.cc
+// checks the derivatives against the Jets and with ceres::GradientChecker.
 //
-// What depends on the directions only is computed once per data set (DirectionTerms):
-// Blinn-Phong's cos^n θ_h = exp(n · ½ sin²θ_h · log(1 − sin²θ_h)/sin²θ_h) (blinn_phong.h), so
-// that a pass costs one exp per sample instead of the geometry, a log1p and a Jet exp; for
-// GGX (GgxTerms) sin²θ_h, cos²θ_h and each direction's cos θ and sin²θ, so that a pass
-// costs two square roots and a few divisions per sample instead of the geometry in Jets.
+// What depends on the directions only is computed once per data set: Blinn-Phong's
+// cos^n θ_h = exp(n · ½ sin²θ_h · log(1 − sin²θ_h)/sin²θ_h) (blinn_phong.h) in DirectionTerms,
+// so that a pass costs one exp per sample instead of the geometry, a log1p and a Jet exp;
+// for the microfacet lobes the half vector's angles, each direction's cos θ and sin²θ and
+// cos θ_d in MicrofacetTerms, so that a GGX pass costs two square roots and a few divisions
+// per sample instead of the geometry in Jets (Beckmann: an exp, and an exp and an erfc per
+// direction off its G1 = 1 branch).
 //
 //   Lambert       m = ρ/π                          ∂m/∂ρ = 1/π
 //   Blinn-Phong   m = k_s (n + 8)/(8π) · L,  L = exp(n g),  g = ½ sin²θ_h · log1m(sin²θ_h)
 //                 ∂m/∂k_s = (n + 8)/(8π) · L
 //                 ∂m/∂n   = k_s/(8π) · L · (1 + (n + 8) g)
-//   GGX           m = ¼ k_s · D · g_i · g_o   (cook_torrance.h, microfacet.h; F = 1), A = α²,
-//                 D = A / (π (sin²θ_h + A cos²θ_h)²),  g_v = G1(ω_v)/cos θ_v = 2/(c_v + S_v),
-//                 S_v = √(c_v² + A s_v),  c_v = cos θ_v, s_v = sin²θ_v (as v_x² + v_y²)
-//                 ∂m/∂k_s = ¼ D g_i g_o
-//                 ∂m/∂α   = m · [(2/α)(sin²θ_h − A cos²θ_h)/(sin²θ_h + A cos²θ_h)
-//                                − α s_i/(S_i (c_i + S_i)) − α s_o/(S_o (c_o + S_o))]
-//                 (D of Walter et al. 2007, eq. 33, in ĥ = h/|h|: the template's
-//                 (h·h)²/(π A q²), q = (h_x² + h_y²)/A + h_z², with numerator and
-//                 denominator divided by (h·h)²; G1 of eq. 34 as microfacet.h writes it)
+//   microfacet    m = ¼ k_s F(cos θ_d) D g_i g_o (cook_torrance.h): the formulas of D, G1,
+//                 F and their derivatives, with their sources, in fitter_microfacet.h
 // and ∂m/∂u = ∂m/∂p · dp/du through the parameter's transform (parameter.h); L is 0 with
-// zero derivatives where n g < −700 (internal::exp_clamped), and the model is 0 with zero
-// derivatives when a direction is on or below the horizon.
+// zero derivatives where n g < −700 (internal::exp_clamped), Beckmann's D likewise where
+// its exponent is below −700, and the model is 0 with zero derivatives when a direction is
+// on or below the horizon.
 #pragma once
 
 #include <ceres/cost_function.h>
@@ -38,6 +40,7 @@
 #include <optional>
 #include <vector>
 
+#include "fitter_microfacet.h"
 #include "fitter_residual.h"
 #include "gonio/brdf/fitter.h"
 #include "gonio/brdf/model.h"
@@ -51,14 +54,8 @@ struct DirectionTerms {
   double log1m;   // log1m_over(sin²θ_h) = log(1 − sin²θ_h) / sin²θ_h
 };
 
-// The per-sample terms of a GGX lobe (isotropic, in the sample's frame).
-struct GgxTerms {
-  double above;   // 1 when both directions are above the horizon, 0 otherwise
-  double sin2_h;  // sin²θ_h = (h_x² + h_y²)/(h·h)
-  double cos2_h;  // cos²θ_h = h_z²/(h·h)
-  double ci, si;  // cos θ_i and ω_i,x² + ω_i,y²
-  double co, so;  // the same of ω_o
-};
+// A microfacet lobe's functions (fitter_analytic.cc), and those of Lambert plus that lobe.
+struct LobeFunctions;
 
 // The largest model the hand-written path takes (the size of its stack arrays).
 inline constexpr int kMaxAnalyticParameters = 8;
@@ -72,33 +69,37 @@ class AnalyticModel {
   // Exactly lambert+blinn_phong, p = (ρ, k_s, n): the common case, evaluated by kernels with
   // the sizes known to the compiler.
   bool is_lambert_blinn_phong() const { return lambert_blinn_phong_; }
-  // Exactly lambert+ggx, p = (ρ, k_s, α).
-  bool is_lambert_ggx() const { return lambert_ggx_; }
-  // Whether the model has GGX lobes: then its per-sample terms are GgxTerms (a model has
-  // either Blinn-Phong or GGX lobes here, never both).
-  bool uses_ggx() const { return ggx_; }
+  // Exactly Lambert and one microfacet lobe, p = (ρ, k_s, α, Fresnel parameters), e.g.
+  // lambert+ggx or lambert+beckmann_conductor: evaluated by kernels of that lobe.
+  bool is_lambert_microfacet() const { return lambert_lobe_ != nullptr; }
+  // Whether the model has microfacet lobes: then its per-sample terms are MicrofacetTerms (a
+  // model has either Blinn-Phong or microfacet lobes here, never both).
+  bool uses_microfacet() const { return microfacet_; }
   UninitializedVector<DirectionTerms> direction_terms(const FitData& d, int threads) const;
-  UninitializedVector<GgxTerms> ggx_terms(const FitData& d, int threads) const;
+  UninitializedVector<MicrofacetTerms> microfacet_terms(const FitData& d, int threads) const;
 
   // The model's value at model parameters p.
   double value(const double* p, const DirectionTerms& t) const;
   // The value and ∂m/∂p (num_parameters() values).
   double value_and_gradient(const double* p, const DirectionTerms& t, double* dm_dp) const;
-  // The same for a model with GGX lobes.
-  double value(const double* p, const GgxTerms& t) const;
-  double value_and_gradient(const double* p, const GgxTerms& t, double* dm_dp) const;
+  // The same for a model with microfacet lobes.
+  double value(const double* p, const MicrofacetTerms& t) const;
+  double value_and_gradient(const double* p, const MicrofacetTerms& t, double* dm_dp) const;
+  // Lambert and the one lobe's functions when is_lambert_microfacet(), else null.
+  const LobeFunctions* lambert_lobe() const { return lambert_lobe_; }
 
  private:
-  enum class Kind { kLambert, kBlinnPhong, kGgx };
+  enum class Kind { kLambert, kBlinnPhong, kMicrofacet };
   struct Term {
     Kind kind;
     int offset;
+    const LobeFunctions* lobe = nullptr;  // kMicrofacet
   };
   std::vector<Term> terms_;
   int num_parameters_ = 0;
   bool lambert_blinn_phong_ = false;
-  bool lambert_ggx_ = false;
-  bool ggx_ = false;
+  bool microfacet_ = false;
+  const LobeFunctions* lambert_lobe_ = nullptr;
 };
 
 // The residuals of a data set with the hand-written Jacobian in u.
@@ -110,13 +111,14 @@ class AnalyticResiduals {
   std::size_t size() const { return terms_.size(); }
   int num_parameters() const { return analytic_.num_parameters(); }
   const AnalyticModel& analytic() const { return analytic_; }
-  // The per-sample terms: directions() for Blinn-Phong lobes, ggx() for GGX lobes (the
-  // other is empty).
+  // The per-sample terms: directions() for Blinn-Phong lobes, microfacet() for microfacet
+  // lobes (the other is empty).
   const UninitializedVector<DirectionTerms>& directions() const { return directions_; }
-  const UninitializedVector<GgxTerms>& ggx() const { return ggx_; }
+  const UninitializedVector<MicrofacetTerms>& microfacet() const { return microfacet_; }
   // The model's value at sample i, model parameters p.
   double value(const double* p, std::size_t i) const {
-    return analytic_.uses_ggx() ? analytic_.value(p, ggx_[i]) : analytic_.value(p, directions_[i]);
+    return analytic_.uses_microfacet() ? analytic_.value(p, microfacet_[i])
+                                       : analytic_.value(p, directions_[i]);
   }
 
   // Model parameters and dp/du from u.
@@ -135,7 +137,7 @@ class AnalyticResiduals {
   const SampleTermsVector& terms_;
   const FitOptions& options_;
   UninitializedVector<DirectionTerms> directions_;
-  UninitializedVector<GgxTerms> ggx_;
+  UninitializedVector<MicrofacetTerms> microfacet_;
 };
 
 // A Ceres cost function of samples [begin, end) over the one parameter block u.

@@ -1,10 +1,12 @@
-// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and Lambert + GGX
-// (brdf/src/fitter_analytic.h)
-// and its own normal-equations Levenberg-Marquardt (brdf/src/fitter_normal_lm.h):
-// ceres::GradientChecker on hard parameter points (n = 10⁴, grazing directions, every loss,
+// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and for Lambert + the isotropic
+// microfacet lobes, GGX and Beckmann with each Fresnel term (brdf/fit/src/fitter_analytic.h,
+// fitter_microfacet.h), and its own normal-equations Levenberg-Marquardt
+// (brdf/fit/src/fitter_normal_lm.h): ceres::GradientChecker on hard parameter points (n = 10⁴,
+// α from 0.0005 to 1, Fresnel parameters over their ranges, grazing directions, every loss,
 // with and without σ and weights, robust losses), the Jets of the model's template as the
-// reference (values bit-identical, derivatives to rounding), the LM against Ceres on the
-// same problem, and whole fits on either path to the same answer.
+// reference (values bit-identical for Blinn-Phong, within 10⁻¹³ for the microfacet lobes,
+// derivatives to rounding), the LM against Ceres on the same problem, and whole fits on
+// either path to the same answer.
 #include "fitter_analytic.h"
 
 #include <ceres/ceres.h>
@@ -245,47 +247,50 @@ int probe_around(const Model& m, const AnalyticModel& analytic, const FitData& d
   return probes;
 }
 
-// The hand-written residuals with the derivative of the lobe's width (u[2]) scaled by
-// `factor`: a deliberately wrong Jacobian.
-class WrongWidthColumn final : public ceres::CostFunction {
+// The hand-written residuals with the derivative in u[column] (by default the lobe's width)
+// scaled by `factor`: a deliberately wrong Jacobian.
+class WrongColumn final : public ceres::CostFunction {
  public:
-  WrongWidthColumn(const AnalyticResiduals& r, std::size_t n, double factor)
-      : r_(r), n_(n), factor_(factor) {
-    mutable_parameter_block_sizes()->push_back(3);
+  WrongColumn(const AnalyticResiduals& r, std::size_t n, int column, double factor)
+      : r_(r), n_(n), column_(column), factor_(factor) {
+    mutable_parameter_block_sizes()->push_back(r.num_parameters());
     set_num_residuals(static_cast<int>(n));
   }
   bool Evaluate(double const* const* u, double* r, double** jac) const override {
     r_.evaluate(u[0], 0, n_, r, jac ? jac[0] : nullptr);
+    const auto P = static_cast<std::size_t>(r_.num_parameters());
     if (jac && jac[0])
       for (std::size_t i = 0; i < n_; ++i)
-        jac[0][3 * i + 2] *= factor_;
+        jac[0][P * i + static_cast<std::size_t>(column_)] *= factor_;
     return true;
   }
 
  private:
   const AnalyticResiduals& r_;
   std::size_t n_;
+  int column_;
   double factor_;
 };
 
-// The GradientChecker's probe at pt of m's Jacobian on d with its width column scaled by
+// The GradientChecker's probe at pt of m's Jacobian on d with its column `column` scaled by
 // `factor` fails, with a worst relative error above `min_error`.
 void expect_wrong_jacobian_caught(const Model& m, const FitData& d, const Point& pt, double factor,
-                                  double min_error) {
+                                  double min_error, int column = 2) {
   const auto analytic = AnalyticModel::make(m);
   const Residuals r(m, *analytic, d, FitOptions{});
-  const WrongWidthColumn wrong(r.res, d.size(), factor);
+  const WrongColumn wrong(r.res, d.size(), column, factor);
   const std::vector<const ceres::Manifold*>* manifolds = nullptr;
   const ceres::GradientChecker checker(&wrong, manifolds, numeric_options());
   const std::vector<double> u = to_u(m, pt.params);
   const double* params[] = {u.data()};
   ceres::GradientChecker::ProbeResults results;
-  EXPECT_FALSE(checker.Probe(params, 1e-6, &results));
-  EXPECT_GT(results.maximum_relative_error, min_error);
+  EXPECT_FALSE(checker.Probe(params, 1e-6, &results)) << m.name() << ", column " << column;
+  EXPECT_GT(results.maximum_relative_error, min_error) << m.name() << ", column " << column;
 }
 
-// The hand-written residuals and Jacobian of m on d (loss case lc) at pt, and the Jets of the
-// model's template seeded at the same u: the reference.
+// The hand-written residuals and Jacobian of m on d (loss case lc) at pt, and the residuals
+// and derivatives in u of the Jets of the model's template seeded at the same u, the
+// reference (in passes of four parameters, Model::eval's Jet).
 struct JetComparison {
   using J = ceres::Jet<double, 4>;
   JetComparison(const Model& model, const AnalyticModel& analytic, const FitData& data,
@@ -294,24 +299,45 @@ struct JetComparison {
         d(data),
         r(m, analytic, d, loss_options(lc)),
         u(to_u(m, pt.params)),
+        P(m.num_parameters()),
         values(d.size()),
-        jac(3 * d.size()) {
+        jac(static_cast<std::size_t>(P) * d.size()),
+        ref_values(d.size()),
+        ref_jac(jac.size()) {
     r.res.evaluate(u.data(), 0, d.size(), values.data(), jac.data());
-    for (int j = 0; j < 3; ++j)
-      pj[j] = from_unconstrained(m.parameters()[static_cast<std::size_t>(j)], J(u[j], j));
+    for (int pass = 0; 4 * pass < P; ++pass)
+      reference_pass(pass);
   }
-  // The template's residual of sample i, with its derivatives in u.
-  J reference(std::size_t i) const {
-    return internal::residual(m.eval(pj, d.wi[i], d.wo[i]), r.terms[i], r.o);
-  }
-  double derivative(std::size_t i, int j) const { return jac[3 * i + static_cast<std::size_t>(j)]; }
+  double derivative(std::size_t i, int j) const { return jac[at(i, j)]; }
+  // The template's residual of sample i, and its derivative in u[j].
+  double reference(std::size_t i) const { return ref_values[i]; }
+  double reference(std::size_t i, int j) const { return ref_jac[at(i, j)]; }
 
   const Model& m;
   const FitData& d;
   const Residuals r;
   const std::vector<double> u;
-  std::vector<double> values, jac;
-  J pj[3];
+  const int P;
+  std::vector<double> values, jac, ref_values, ref_jac;
+
+ private:
+  std::size_t at(std::size_t i, int j) const {
+    return static_cast<std::size_t>(P) * i + static_cast<std::size_t>(j);
+  }
+  // The Jets with the derivatives of parameters 4 pass to 4 pass + 3.
+  void reference_pass(int pass) {
+    std::vector<J> pj(static_cast<std::size_t>(P));
+    for (int j = 0; j < P; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      pj[k] = from_unconstrained(m.parameters()[k], j / 4 == pass ? J(u[k], j % 4) : J(u[k]));
+    }
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const J res = internal::residual(m.eval(pj.data(), d.wi[i], d.wo[i]), r.terms[i], r.o);
+      ref_values[i] = res.a;
+      for (int j = 4 * pass; j < std::min(P, 4 * pass + 4); ++j)
+        ref_jac[at(i, j)] = res.v[j % 4];
+    }
+  }
 };
 
 TEST(FitterAnalytic, OnlySumsOfLambertAndBlinnPhongHaveIt) {
@@ -320,25 +346,8 @@ TEST(FitterAnalytic, OnlySumsOfLambertAndBlinnPhongHaveIt) {
   EXPECT_TRUE(AnalyticModel::make(model("blinn_phong")));
   EXPECT_FALSE(AnalyticModel::make(model("blinn_phong")).value().is_lambert_blinn_phong());
   EXPECT_TRUE(AnalyticModel::make(model("lambert+blinn_phong+blinn_phong")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+beckmann")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+ward")));
   EXPECT_FALSE(AnalyticModel::make(model("phong")));
-}
-
-TEST(FitterAnalytic, SumsOfLambertAndIsotropicGgxWithoutFresnelHaveIt) {
-  const auto lggx = AnalyticModel::make(model("lambert+ggx"));
-  ASSERT_TRUE(lggx);
-  EXPECT_TRUE(lggx->is_lambert_ggx());
-  EXPECT_TRUE(lggx->uses_ggx());
-  EXPECT_FALSE(lggx->is_lambert_blinn_phong());
-  ASSERT_TRUE(AnalyticModel::make(model("ggx")));
-  EXPECT_FALSE(AnalyticModel::make(model("ggx"))->is_lambert_ggx());
-  EXPECT_TRUE(AnalyticModel::make(model("lambert+ggx+ggx")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+blinn_phong"))->uses_ggx());
-  // Fresnel and anisotropic variants, and a model with both lobe kinds, keep the Jets.
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx_schlick")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx_conductor")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx_aniso")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+ggx+blinn_phong")));
 }
 
 // ceres::GradientChecker (Ridders' extrapolated differences) on every parameter point and
@@ -383,11 +392,11 @@ TEST(FitterAnalytic, AgreesWithTheJetsOfTheTemplate) {
       add_horizon_pairs(d, lc);
       const JetComparison c(m, *analytic, d, pt, lc);
       for (std::size_t i = 0; i < d.size(); ++i) {
-        const JetComparison::J ref = c.reference(i);
-        ASSERT_EQ(c.values[i], ref.a) << pt.name << ", " << describe(lc) << ", sample " << i;
+        ASSERT_EQ(c.values[i], c.reference(i))
+            << pt.name << ", " << describe(lc) << ", sample " << i;
         ++compared;
         for (int j = 0; j < 3; ++j) {
-          const double a = c.derivative(i, j), b = ref.v[j];
+          const double a = c.derivative(i, j), b = c.reference(i, j);
           const double err = std::abs(a - b) / (std::abs(b) + 1e-300);
           if (b != 0 || a != 0) worst = std::max(worst, err);
           EXPECT_LE(err, 1e-11) << pt.name << ", " << describe(lc) << ", sample " << i
@@ -424,23 +433,69 @@ TEST(FitterAnalytic, GenericSumsGiveTheTemplatesValues) {
   }
 }
 
-// Directions where a GGX lobe of roughness α matters: tan θ_h = α √t for t from 0 (the
-// peak) to 30 (D at 1/961 of its peak), difference angles from 5° to theta_d_max (89.5°:
-// both directions grazing), a few pairs far from the peak; measurements off by 2-6 %. With
-// `stationary`, also t = 1, where ∂D/∂α = 0 and the α-derivative is the masking's alone
-// (10⁻⁷ of its size elsewhere at small θ_d: below what finite differences resolve, so
-// only for the comparison with the Jets).
-FitData ggx_data(const Model& m, const std::vector<double>& p, double theta_d_max_deg, bool sigma,
-                 bool weight, bool stationary = true, std::uint64_t seed = 5) {
+TEST(FitterAnalytic, SumsOfLambertAndIsotropicMicrofacetLobesHaveIt) {
+  for (const char* name : {"lambert+ggx", "lambert+ggx_schlick", "lambert+ggx_dielectric",
+                           "lambert+ggx_conductor", "lambert+beckmann", "lambert+beckmann_schlick",
+                           "lambert+beckmann_dielectric", "lambert+beckmann_conductor"}) {
+    const auto a = AnalyticModel::make(model(name));
+    ASSERT_TRUE(a) << name;
+    EXPECT_TRUE(a->is_lambert_microfacet()) << name;
+    EXPECT_TRUE(a->uses_microfacet()) << name;
+    EXPECT_FALSE(a->is_lambert_blinn_phong()) << name;
+  }
+  for (const char* name : {"ggx", "beckmann_conductor", "lambert+ggx+ggx",
+                           "lambert+ggx_schlick+ggx", "lambert+beckmann+ggx_dielectric"}) {
+    const auto a = AnalyticModel::make(model(name));
+    ASSERT_TRUE(a) << name;
+    EXPECT_FALSE(a->is_lambert_microfacet()) << name;
+    EXPECT_TRUE(a->uses_microfacet()) << name;
+  }
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+blinn_phong"))->uses_microfacet());
+  // The anisotropic variants, Ward, and a model with both lobe kinds keep the Jets.
+  for (const char* name :
+       {"lambert+ggx_aniso", "lambert+ggx_aniso_schlick", "lambert+beckmann_aniso_conductor",
+        "lambert+ward", "lambert+ggx+blinn_phong", "lambert+beckmann_schlick+blinn_phong"})
+    EXPECT_FALSE(AnalyticModel::make(model(name))) << name;
+}
+
+// A microfacet lobe of the hand-written path (the factory's name), and the Fresnel
+// parameters of its points: lobe_points()[k] takes fresnel[k % size] (none: F = 1). The
+// comparison with the Jets also takes `bounds`, values on the bounds of a logistic transform:
+// there dp/du is 10⁻⁹ and the lobe or its Fresnel column are below what finite differences
+// in u resolve.
+struct LobeCase {
+  std::string lobe;
+  std::vector<std::vector<double>> fresnel;
+  std::vector<std::vector<double>> bounds;
+};
+
+bool is_beckmann(const Model& m) {
+  return m.component(m.num_components() - 1).name().starts_with("beckmann");
+}
+
+// Directions where a microfacet lobe of roughness α matters: tan θ_h = α √t for t from 0
+// (the peak) to 30 for GGX (D at 1/961 of its peak) and to 4 for Beckmann (e^−4; e^−11 for
+// the probes at α e^−0.5),
+// difference angles from 5° to theta_d_max (89.5°: both directions grazing), with `broad` a
+// few pairs far from the peak; measurements off by 2-6 %. With `stationary`, also t = 1,
+// where ∂D/∂α = 0 for both distributions and the α-derivative is the masking's alone (10⁻⁷
+// of its size elsewhere at small θ_d: below what finite differences resolve, so only for the
+// comparison with the Jets). m is the lobe or Lambert + the lobe, p its parameters.
+FitData microfacet_data(const Model& m, const std::vector<double>& p, double theta_d_max_deg,
+                        bool sigma, bool weight, bool stationary = true, bool broad = true,
+                        std::uint64_t seed = 5) {
   Draws u(seed);
   FitData d;
-  const double alpha = p[2];
+  const double alpha = p[static_cast<std::size_t>(m.offset(m.num_components() - 1) + 1)];
   std::vector<double> ts;
-  for (double t : {0.0, 0.1, 0.5, 1.0, 1.4, 3.0, 10.0, 30.0})
+  const std::vector<double> all =
+      is_beckmann(m) ? std::vector<double>{0.0, 0.1, 0.5, 1.0, 1.4, 2.5, 4.0}
+                     : std::vector<double>{0.0, 0.1, 0.5, 1.0, 1.4, 3.0, 10.0, 30.0};
+  for (double t : all)
     if (t != 1.0 || stationary) ts.push_back(t);
   add_half_angle_pairs(
       d, ts, [alpha](double t) { return std::atan(alpha * std::sqrt(t)); }, theta_d_max_deg, u);
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 6 && broad; ++k) {
     d.wi.push_back(direction_from_angles_deg(10 + 15.9 * k, 30 * k));
     d.wo.push_back(direction_from_angles_deg(89.5 - 12 * k, 200 + 25 * k));
   }
@@ -448,113 +503,193 @@ FitData ggx_data(const Model& m, const std::vector<double>& p, double theta_d_ma
   return d;
 }
 
-const std::vector<Point>& ggx_points() {
+// (ρ, k_s, α) and the largest θ_d: the roughness from 0.0005 to 1, mirror-like to grazing.
+const std::vector<Point>& lobe_points() {
   static const std::vector<Point> p = {
+      {"near-mirror alpha=0.0005", {0.01, 0.9, 0.0005}, 60},
       {"near-mirror alpha=0.005", {0.01, 0.9, 0.005}, 60},
       {"alpha=0.005 to 89.5 deg", {0.05, 0.6, 0.005}, 89.5},
       {"plastic alpha=0.12", {0.3, 0.6, 0.12}, 85},
       {"alpha=0.2 to 89.5 deg", {0.2, 0.4, 0.2}, 89.5},
       {"rough alpha=0.8, grazing", {0.4, 0.3, 0.8}, 89.5},
+      {"rough alpha=1, grazing", {0.3, 0.5, 1.0}, 89.5},
   };
   return p;
 }
 
-// ceres::GradientChecker on the GGX points and every loss: the hand-written Jacobian in
-// u = (ρ, k_s, log α), at the truth and at other roughnesses. At α = 0.005 the lobe's peak
-// is 10⁶ times the diffuse term, whose column finite differences then cannot resolve
-// (relative errors of 10⁻⁶ to 10⁻³ against its exact 1/π): there the checker sees the GGX
-// lobe alone (model "ggx", u = (k_s, log α)) on the same data, and the diffuse column is
-// checked against the Jets below.
-TEST(FitterAnalytic, GradientCheckerAcceptsTheGgxJacobianAtHardPoints) {
-  const Model full = model("lambert+ggx"), lobe = model("ggx");
+// The case's points: lobe_points() with the Fresnel parameters `fresnel` appended, named by
+// them.
+std::vector<Point> case_points(const std::vector<std::vector<double>>& fresnel) {
+  std::vector<Point> out = lobe_points();
+  for (std::size_t k = 0; k < out.size() && !fresnel.empty(); ++k) {
+    const std::vector<double>& f = fresnel[k % fresnel.size()];
+    out[k].params.insert(out[k].params.end(), f.begin(), f.end());
+    for (double v : f)
+      out[k].name += ", " + std::to_string(v);
+  }
+  return out;
+}
+
+class MicrofacetAnalytic : public ::testing::TestWithParam<LobeCase> {
+ protected:
+  const Model full = model("lambert+" + GetParam().lobe);
+  const Model lobe = model(GetParam().lobe);
+  const std::vector<Point> pts = case_points(GetParam().fresnel);
+};
+
+// ceres::GradientChecker on every point and loss: the hand-written Jacobian in u = (ρ, k_s,
+// log α, the Fresnel parameters' u), at the truth and at other roughnesses. At α <= 0.005 the
+// lobe's peak is 10⁶ times the diffuse term or more, whose column finite differences then
+// cannot resolve (relative errors of 10⁻⁶ to 10⁻³ against its exact 1/π): there the checker
+// sees the lobe alone (u = (k_s, log α, ...)) on the same data, and the diffuse column is
+// checked against the Jets below. Beckmann's directions far from the peak are left out here
+// (a lobe of e^−100 has derivatives that finite differences cannot resolve) and checked
+// against the Jets too.
+TEST_P(MicrofacetAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
   int probes = 0;
-  for (const Point& pt : ggx_points()) {
+  for (const Point& pt : pts) {
     const bool lobe_only = pt.params[2] < 0.01;
     const Model& m = lobe_only ? lobe : full;
     const auto analytic = AnalyticModel::make(m);
     ASSERT_TRUE(analytic);
+    // The measurements are of the model probed, so that its residuals are clear of the
+    // robust losses' kink (loss_options); for the same reason no pairs far from the peak at
+    // α = 0.0005, where the lobe is far below ε and the log residual (m − f)/ε near 0.
+    std::vector<double> p = pt.params;
+    if (lobe_only) p.erase(p.begin());
+    const bool broad = !is_beckmann(full) && pt.params[2] >= 0.001;
     for (const LossCase& lc : loss_cases()) {
-      const FitData d = ggx_data(full, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight, false);
+      const FitData d =
+          microfacet_data(m, p, pt.theta_d_max_deg, lc.sigma, lc.weight, false, broad);
       probes += probe_around(m, *analytic, d, pt, lc, lobe_only);
     }
   }
-  EXPECT_EQ(probes, 5 * (12 * 3 + 3));
+  EXPECT_EQ(probes, static_cast<int>(pts.size()) * (12 * 3 + 3));
 }
 
-// A GGX Jacobian with the masking terms' part of ∂/∂α left out is caught.
-TEST(FitterAnalytic, GradientCheckerRejectsAWrongGgxJacobian) {
-  const Model m = model("lambert+ggx");
-  const Point& pt = ggx_points()[3];
-  expect_wrong_jacobian_caught(m, ggx_data(m, pt.params, pt.theta_d_max_deg, false, false), pt, 1.1,
-                               0.01);
+// A Jacobian with the α column, or the first Fresnel parameter's, 10 % off is caught.
+TEST_P(MicrofacetAnalytic, GradientCheckerRejectsAWrongJacobian) {
+  const Point& pt = pts[4];
+  const FitData d =
+      microfacet_data(full, pt.params, pt.theta_d_max_deg, false, false, false, !is_beckmann(full));
+  expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01);
+  if (full.num_parameters() > 3) expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01, 3);
 }
 
-// Against the Jets of cook_torrance.h's template: values within 10⁻¹⁴ relative (the same
-// formula regrouped), derivatives to 10⁻¹¹, zero on the horizon; and the generic sums.
-TEST(FitterAnalytic, GgxAgreesWithTheJetsOfTheTemplate) {
-  const Model m = model("lambert+ggx");
-  const auto analytic = AnalyticModel::make(m);
-  double worst_value = 0, worst = 0;
+// The largest relative differences seen of values and derivatives.
+struct Worst {
+  double value = 0, derivative = 0;
   int compared = 0;
-  for (const Point& pt : ggx_points()) {
-    for (const LossCase& lc : loss_cases()) {
-      FitData d = ggx_data(m, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight);
-      add_horizon_pairs(d, lc);
-      const JetComparison c(m, *analytic, d, pt, lc);
-      std::vector<double> p(3), dp(3);
-      c.r.res.parameters(c.u.data(), p.data(), dp.data());
-      for (std::size_t i = 0; i < d.size(); ++i) {
-        const double mv = c.r.res.value(p.data(), i), mt = m.eval(p.data(), d.wi[i], d.wo[i]);
-        const double verr = std::abs(mv - mt) / (std::abs(mt) + 1e-300);
-        worst_value = std::max(worst_value, mv == mt ? 0.0 : verr);
-        EXPECT_LE(verr, 1e-14) << pt.name << ", sample " << i << ": " << mv << " against " << mt;
-        const JetComparison::J ref = c.reference(i);
-        EXPECT_NEAR(c.values[i], ref.a, 1e-13 * (1 + std::abs(ref.a)))
-            << pt.name << ", " << describe(lc) << ", sample " << i;
-        ++compared;
-        for (int j = 0; j < 3; ++j) {
-          const double a = c.derivative(i, j), b = ref.v[j];
-          // ∂r/∂log α is the lobe's slope · m times a sum of terms of order 1 that cancel
-          // where ∂D/∂α = 0 (t = 1): relative to that scale, |k_s · ∂r/∂k_s|, there.
-          const double scale = j == 2 ? std::abs(p[1] * c.derivative(i, 1)) : 0.0;
-          const double err = std::abs(a - b) / (std::abs(b) + scale + 1e-300);
-          if (b != 0 || a != 0) worst = std::max(worst, err);
-          EXPECT_LE(err, 1e-11) << pt.name << ", " << describe(lc) << ", sample " << i
-                                << ", parameter " << j << ": " << a << " against " << b;
-        }
-      }
-      for (std::size_t i = d.size() - 2; i < d.size(); ++i) {
-        EXPECT_EQ(c.values[i], internal::residual(0.0, c.r.terms[i], c.r.o));
-        for (int j = 0; j < 3; ++j)
-          EXPECT_EQ(c.derivative(i, j), 0.0);
-      }
+};
+
+// Values and derivatives of the hand-written path on d against the template's (c.P
+// parameters), within 10⁻¹³ and 10⁻¹¹, and the model 0 with zero derivatives on the two
+// horizon samples at d's end.
+void expect_agrees_with_jets(const JetComparison& c, const std::string& what, Worst& worst) {
+  std::vector<double> p(static_cast<std::size_t>(c.P)), dp(p.size());
+  c.r.res.parameters(c.u.data(), p.data(), dp.data());
+  for (std::size_t i = 0; i < c.d.size(); ++i) {
+    const double mv = c.r.res.value(p.data(), i), mt = c.m.eval(p.data(), c.d.wi[i], c.d.wo[i]);
+    const double verr = mv == mt ? 0.0 : std::abs(mv - mt) / (std::abs(mt) + 1e-300);
+    worst.value = std::max(worst.value, verr);
+    EXPECT_LE(verr, 1e-13) << what << ", sample " << i << ": " << mv << " against " << mt;
+    EXPECT_NEAR(c.values[i], c.reference(i), 1e-13 * (1 + std::abs(c.reference(i))))
+        << what << ", sample " << i;
+    ++worst.compared;
+    for (int j = 0; j < c.P; ++j) {
+      const double a = c.derivative(i, j), b = c.reference(i, j);
+      // ∂r/∂log α is the lobe's slope · m times a sum of terms of order 1 that cancel
+      // where ∂D/∂α = 0 (t = 1): relative to that scale, |k_s · ∂r/∂k_s|, there.
+      const double scale = j == 2 ? std::abs(p[1] * c.derivative(i, 1)) : 0.0;
+      const double err = std::abs(a - b) / (std::abs(b) + scale + 1e-300);
+      if (b != 0 || a != 0) worst.derivative = std::max(worst.derivative, err);
+      EXPECT_LE(err, 1e-11) << what << ", sample " << i << ", parameter " << j << ": " << a
+                            << " against " << b;
     }
   }
-  EXPECT_LT(worst_value, 1e-14);
-  EXPECT_LT(worst, 1e-11);
-  EXPECT_GT(compared, 5 * 15 * 30);
+  for (std::size_t i = c.d.size() - 2; i < c.d.size(); ++i) {
+    EXPECT_EQ(c.values[i], internal::residual(0.0, c.r.terms[i], c.r.o));
+    for (int j = 0; j < c.P; ++j)
+      EXPECT_EQ(c.derivative(i, j), 0.0);
+  }
 }
 
-TEST(FitterAnalytic, GenericGgxSumsGiveTheTemplatesValues) {
-  const Model m = model("lambert+ggx+ggx");
+// Against the Jets of cook_torrance.h's template on every point and loss, directions far
+// from the peak and on the horizon included: values within 10⁻¹³ relative (the same
+// formulas regrouped), derivatives to 10⁻¹¹.
+TEST_P(MicrofacetAnalytic, AgreesWithTheJetsOfTheTemplate) {
+  const auto analytic = AnalyticModel::make(full);
+  ASSERT_TRUE(analytic);
+  Worst worst;
+  std::vector<Point> all = pts;
+  if (!GetParam().bounds.empty()) {
+    const std::vector<Point> b = case_points(GetParam().bounds);
+    all.insert(all.end(), b.begin(), b.end());
+  }
+  for (const Point& pt : all) {
+    for (const LossCase& lc : loss_cases()) {
+      FitData d = microfacet_data(full, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight);
+      add_horizon_pairs(d, lc);
+      const JetComparison c(full, *analytic, d, pt, lc);
+      expect_agrees_with_jets(c, pt.name + ", " + describe(lc), worst);
+    }
+  }
+  std::printf("%s: worst relative value difference %.3g, derivative %.3g over %d samples\n",
+              full.name().c_str(), worst.value, worst.derivative, worst.compared);
+  EXPECT_GT(worst.compared, static_cast<int>(all.size()) * 15 * 25);
+}
+
+// The generic form (Lambert, the lobe and a GGX lobe, in one loop) against the template: the
+// values, ∂m/∂ρ = 1/π and each lobe's ∂m/∂k_s, its value over k_s.
+TEST_P(MicrofacetAnalytic, GenericSumsGiveTheTemplatesValues) {
+  const Model m = model("lambert+" + GetParam().lobe + "+ggx");
   const auto analytic = AnalyticModel::make(m);
   ASSERT_TRUE(analytic);
-  ASSERT_FALSE(analytic->is_lambert_ggx());
-  const std::vector<double> p = {0.2, 0.3, 0.3, 0.5, 0.02};
-  const FitData d = ggx_data(model("lambert+ggx"), {0.2, 0.5, 0.02}, 89.5, false, false);
-  const auto terms = analytic->ggx_terms(d, 2);
+  ASSERT_FALSE(analytic->is_lambert_microfacet());
+  const Point& pt = pts[3];
+  std::vector<double> p = pt.params;
+  p.insert(p.end(), {0.5, 0.02});
+  const std::size_t second = pt.params.size();  // the GGX lobe's k_s
+  const FitData d = microfacet_data(full, pt.params, 89.5, false, false);
+  const auto terms = analytic->microfacet_terms(d, 2);
   for (std::size_t i = 0; i < d.size(); ++i) {
     const double mt = m.eval(p.data(), d.wi[i], d.wo[i]);
     EXPECT_NEAR(analytic->value(p.data(), terms[i]), mt, 1e-14 * mt);
-    double g[5];
-    EXPECT_NEAR(analytic->value_and_gradient(p.data(), terms[i], g), mt, 1e-14 * mt);
-    // ∂m/∂k_s of each lobe is its value over k_s; ∂m/∂ρ = 1/π.
-    const std::vector<double> only1 = {0, 1, 0.3, 0, 0.02}, only2 = {0, 0, 0.3, 1, 0.02};
+    std::vector<double> g(p.size());
+    EXPECT_NEAR(analytic->value_and_gradient(p.data(), terms[i], g.data()), mt, 1e-14 * mt);
+    std::vector<double> only1 = p, only2 = p;
+    only1[0] = only2[0] = only1[second] = only2[1] = 0;
+    only1[1] = only2[second] = 1;
     EXPECT_NEAR(g[0], 1 / kPi, 1e-16);
     EXPECT_NEAR(g[1], m.eval(only1.data(), d.wi[i], d.wo[i]), 1e-13 * (1 + std::abs(g[1])));
-    EXPECT_NEAR(g[3], m.eval(only2.data(), d.wi[i], d.wo[i]), 1e-13 * (1 + std::abs(g[3])));
+    EXPECT_NEAR(g[second], m.eval(only2.data(), d.wi[i], d.wo[i]),
+                1e-13 * (1 + std::abs(g[second])));
   }
 }
+
+// Fresnel parameters over their ranges: Schlick's f0 near 0 and 1, the dielectric's η from
+// 1.05 to 4.9, the conductor's n from 0.05 to 10 and k from 0.05 to 10; and on the bounds of
+// their logistic transforms f0 = 0 and 1, η = 1 (F = 0: no interface) and 5, k = 0 and 20.
+// (Not f0 = 0.001 at α = 1: there one ∂r/∂log α of 10⁻⁶ of its row, where D's part and the
+// masking's cancel, is beyond Ridders' differences, 2·10⁻⁶ off; the Jets agree to 10⁻¹³.)
+const std::vector<std::vector<double>> kSchlick = {{0.04}, {0.001}, {0.5}, {0.999}, {0.9}, {0.2}};
+const std::vector<std::vector<double>> kSchlickBounds = {{0.0}, {1.0}};
+const std::vector<std::vector<double>> kDielectric = {{1.5}, {1.05}, {2.5}, {4.9}, {1.33}, {1.2}};
+const std::vector<std::vector<double>> kDielectricBounds = {{1.0}, {5.0}};
+const std::vector<std::vector<double>> kConductor = {{0.05, 4.0}, {10.0, 0.5}, {2.5, 3.0},
+                                                     {0.2, 10.0}, {1.5, 0.1},  {0.5, 0.05}};
+const std::vector<std::vector<double>> kConductorBounds = {{1.5, 0.0}, {0.05, 20.0}};
+
+INSTANTIATE_TEST_SUITE_P(
+    Lobes, MicrofacetAnalytic,
+    ::testing::Values(LobeCase{"ggx", {}, {}}, LobeCase{"ggx_schlick", kSchlick, kSchlickBounds},
+                      LobeCase{"ggx_dielectric", kDielectric, kDielectricBounds},
+                      LobeCase{"ggx_conductor", kConductor, kConductorBounds},
+                      LobeCase{"beckmann", {}, {}},
+                      LobeCase{"beckmann_schlick", kSchlick, kSchlickBounds},
+                      LobeCase{"beckmann_dielectric", kDielectric, kDielectricBounds},
+                      LobeCase{"beckmann_conductor", kConductor, kConductorBounds}),
+    [](const ::testing::TestParamInfo<LobeCase>& param) { return param.param.lobe; });
 
 // Synthetic Lambert + Blinn-Phong data as gonio-bench-fit draws it: half uniform, half near
 // the mirror direction, 1 % log-normal noise.
@@ -708,7 +843,7 @@ void expect_fast_fit_as_with_jets(const FitSummary& a, const FitSummary& c,
   EXPECT_EQ(a.termination, "CONVERGENCE");
   EXPECT_TRUE(a.covariance_ok && c.covariance_ok);
   EXPECT_NEAR(a.final_cost, c.final_cost, 1e-10 * c.final_cost);
-  for (std::size_t j = 0; j < 3; ++j) {
+  for (std::size_t j = 0; j < c.params.size(); ++j) {
     EXPECT_NEAR(a.params[j], c.params[j], 1e-7 * c.params[j]) << a.names[j];
     EXPECT_NEAR(a.stderrs[j], c.stderrs[j], 1e-5 * c.stderrs[j]) << a.names[j];
     EXPECT_NEAR(a.params[j], truth[j], 6 * a.stderrs[j]) << a.names[j];
@@ -743,20 +878,39 @@ TEST(FitterAnalytic, FitsGiveTheSameAnswerOnEveryPath) {
   }
 }
 
-// Whole Lambert + GGX fits (the bench's plastic-ggx and a near mirror to 89.5°): the
-// hand-written path with the own LM and the Jets reach the same optimum.
-TEST(FitterAnalytic, GgxFitsGiveTheSameAnswerOnEveryPath) {
-  const Model m = model("lambert+ggx");
-  for (const auto& [truth, theta_max, sigma] :
-       std::vector<std::tuple<std::vector<double>, double, bool>>{{{0.3, 0.6, 0.12}, 85, false},
-                                                                  {{0.02, 0.8, 0.01}, 89.5, true},
-                                                                  {{0.2, 0.4, 0.5}, 89.5, false}}) {
+// For each (truth, θ_max, σ): fits of bench-like data of `name` on the hand-written path and
+// on the Jets give the same answer (expect_fast_fit_as_with_jets).
+void expect_same_fits_on_both_paths(
+    const std::string& name,
+    const std::vector<std::tuple<std::vector<double>, double, bool>>& cases) {
+  const Model m = model(name);
+  for (const auto& [truth, theta_max, sigma] : cases) {
     const FitData d = bench_like(m, truth, 20000, theta_max, sigma);
     const auto [a, c] = fit_fast_and_with_jets(m, d);
     ASSERT_TRUE(a && c);
-    SCOPED_TRACE(::testing::Message() << "truth alpha = " << truth[2] << "\n" << a->full_report());
+    SCOPED_TRACE(::testing::Message() << name << ", truth alpha = " << truth[2] << "\n"
+                                      << a->full_report());
     expect_fast_fit_as_with_jets(*a, *c, truth);
   }
+}
+
+// Whole Lambert + GGX fits (the bench's plastic-ggx and a near mirror to 89.5°): the
+// hand-written path with the own LM and the Jets reach the same optimum.
+TEST(FitterAnalytic, GgxFitsGiveTheSameAnswerOnEveryPath) {
+  expect_same_fits_on_both_paths("lambert+ggx", {{{0.3, 0.6, 0.12}, 85, false},
+                                                 {{0.02, 0.8, 0.01}, 89.5, true},
+                                                 {{0.2, 0.4, 0.5}, 89.5, false}});
+}
+
+// Whole fits of Lambert and a microfacet lobe with a Fresnel term, to 89.5° (where F and k_s
+// separate): the hand-written path with the own LM and the Jets reach the same optimum.
+TEST(FitterAnalytic, FresnelLobeFitsGiveTheSameAnswerOnEveryPath) {
+  expect_same_fits_on_both_paths("lambert+ggx_schlick", {{{0.3, 0.6, 0.12, 0.2}, 89.5, false},
+                                                         {{0.02, 0.9, 0.02, 0.6}, 89.5, true}});
+  expect_same_fits_on_both_paths("lambert+beckmann_dielectric",
+                                 {{{0.2, 0.8, 0.1, 1.5}, 89.5, false}});
+  expect_same_fits_on_both_paths("lambert+ggx_conductor",
+                                 {{{0.02, 0.9, 0.05, 0.3, 3.0}, 89.5, false}});
 }
 
 }  // namespace
