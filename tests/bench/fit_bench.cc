@@ -41,9 +41,14 @@ struct Setting {
   std::vector<std::string> args;  // for the --fit-one child
 };
 
-// The hand-written Jacobian's variants, for the models that have one (fitter_analytic.h).
+// The hand-written Jacobian's variants, for the bench's models that have one
+// (brdf/fit/src/fitter_analytic.h: Lambert + Blinn-Phong, Lambert + an isotropic GGX or
+// Beckmann lobe with or without Fresnel).
 bool has_analytic_jacobian(const std::string& model) {
-  return model == "lambert+blinn_phong";
+  for (const char* m : {"lambert+blinn_phong", "lambert+ggx", "lambert+beckmann",
+                        "lambert+ggx_schlick", "lambert+ggx_dielectric"})
+    if (model == m) return true;
+  return false;
 }
 
 std::vector<Setting> gonio_settings(bool all, const std::string& model) {
@@ -66,6 +71,9 @@ std::vector<Material> main_materials(bool quick) {
       {"plastic-ggx", "lambert+ggx", {0.3, 0.6, 0.12}, 85.0, 0.01, 11},
       {"plastic-beckmann", "lambert+beckmann", {0.2, 0.5, 0.08}, 85.0, 0.01, 12},
       {"glossy-blinn-phong", "lambert+blinn_phong", {0.25, 0.4, 200.0}, 85.0, 0.01, 13},
+      // A Schlick and a dielectric Fresnel term: F rises over the grazing half of the data.
+      {"plastic-ggx-schlick", "lambert+ggx_schlick", {0.3, 0.8, 0.12, 0.05}, 85.0, 0.01, 14},
+      {"coating-ggx-dielectric", "lambert+ggx_dielectric", {0.2, 0.9, 0.08, 1.5}, 85.0, 0.01, 15},
   };
   if (quick) m.resize(1);
   return m;
@@ -215,7 +223,7 @@ Outcome run_scipy(const FitBenchConfig& c, const std::string& data, const brdf::
   o.startup_s = o.wall_s - number(*kv, "t_script");
   o.iterations = number(*kv, "nfev");
   o.termination = fmt::format("status {}", kv->count("status") ? kv->at("status").at(0) : "?");
-  for (std::size_t j = 0; j < 3; ++j)
+  for (std::size_t j = 0; j < static_cast<std::size_t>(model.num_parameters()); ++j)
     o.params.push_back(number(*kv, "params", j));
   o.err = held_out_error(model, o.params, samples.held_out);
   return o;
@@ -335,7 +343,8 @@ Result<MainTable> main_section(const FitBenchConfig& c, const std::string& data_
   r.line("");
   main_table_header(r);
   std::vector<std::string> checks, floors;
-  for (const Material& m : main_materials(c.quick)) {
+  // --quick with --materials: the chosen materials at the quick sizes, not only the first.
+  for (const Material& m : main_materials(c.quick && c.materials.empty())) {
     if (!selected(c, m)) continue;
     auto model = brdf::make_model(m.model);
     if (!model) return make_error(model.error());
