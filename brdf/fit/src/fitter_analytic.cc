@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "fitter_microfacet_aniso.h"
 #include "fitter_parallel.h"
 #include "gonio/brdf/fresnel.h"
 #include "gonio/brdf/internal/math.h"
@@ -46,8 +47,7 @@ std::optional<AnalyticModel> AnalyticModel::make(const Model& model) {
       a.terms_.push_back({Kind::kLambert, model.offset(c)});
     else if (comp.name() == "blinn_phong" && comp.num_parameters() == 2)
       a.terms_.push_back({Kind::kBlinnPhong, model.offset(c)});
-    // The isotropic microfacet lobes (their anisotropic variants have other names and keep
-    // the Jets).
+    // The microfacet lobes, isotropic and anisotropic.
     else if (const LobeFunctions* lobe = find_lobe(comp))
       a.terms_.push_back({Kind::kMicrofacet, model.offset(c), lobe});
     else
@@ -78,7 +78,7 @@ UninitializedVector<MicrofacetTerms> AnalyticModel::microfacet_terms(const FitDa
       MicrofacetTerms& t = out[i];
       t.above = above_horizon(wi, wo) ? 1.0 : 0.0;
       if (!(t.above > 0)) {
-        t = {0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0};
+        t = {0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0};
         continue;
       }
       const Vec3<double> h = wi + wo;
@@ -93,6 +93,10 @@ UninitializedVector<MicrofacetTerms> AnalyticModel::microfacet_terms(const FitDa
       t.co = wo.z;
       t.so = wo.x * wo.x + wo.y * wo.y;
       t.cos_d = dot(wi, h) / std::sqrt(hh);
+      t.wix = wi.x;
+      t.wiy = wi.y;
+      t.wox = wo.x;
+      t.woy = wo.y;
     }
   });
   return out;
@@ -409,14 +413,11 @@ double lambert_lobe_normal_equations(const double* p, const double* dp, const Mi
 
 namespace {
 
-// The functions of the lobe of distribution D (microfacet.h's Ggx or Beckmann) and Fresnel
-// term F (fresnel.h's policies), named as CookTorrance<D, false, F> names itself.
-template <typename D, MicrofacetDistribution kD, typename F, FresnelTerm kF>
-LobeFunctions lobe_functions() {
-  using Lobe = MicrofacetLobe<kD, kF>;
-  static_assert(Lobe::kNumParameters == 2 + F::kNumParameters);
+// The functions of Lobe (fitter_microfacet.h, fitter_microfacet_aniso.h), named `name`.
+template <typename Lobe>
+LobeFunctions lobe_functions(std::string name) {
   return {
-      std::string(D::kName) + F::kSuffix,
+      std::move(name),
       Lobe::kNumParameters,
       &Lobe::value,
       &Lobe::value_and_gradient,
@@ -425,12 +426,25 @@ LobeFunctions lobe_functions() {
       {&lambert_lobe_normal_equations<Lobe, false>, &lambert_lobe_normal_equations<Lobe, true>}};
 }
 
+// The isotropic and the anisotropic lobe of distribution D (microfacet.h's Ggx or Beckmann)
+// and Fresnel term F (fresnel.h's policies), named as CookTorrance<D, kAnisotropic, F> names
+// itself.
+template <typename D, MicrofacetDistribution kD, typename F, FresnelTerm kF>
+void add_lobe(std::vector<LobeFunctions>* out) {
+  using Isotropic = MicrofacetLobe<kD, kF>;
+  using Anisotropic = AnisotropicMicrofacetLobe<kD, kF>;
+  static_assert(Isotropic::kNumParameters == 2 + F::kNumParameters);
+  static_assert(Anisotropic::kNumParameters == 4 + F::kNumParameters);
+  out->push_back(lobe_functions<Isotropic>(std::string(D::kName) + F::kSuffix));
+  out->push_back(lobe_functions<Anisotropic>(std::string(D::kName) + "_aniso" + F::kSuffix));
+}
+
 template <typename D, MicrofacetDistribution kD>
 void add_lobes(std::vector<LobeFunctions>* out) {
-  out->push_back(lobe_functions<D, kD, NoFresnel, FresnelTerm::kNone>());
-  out->push_back(lobe_functions<D, kD, SchlickFresnel, FresnelTerm::kSchlick>());
-  out->push_back(lobe_functions<D, kD, DielectricFresnel, FresnelTerm::kDielectric>());
-  out->push_back(lobe_functions<D, kD, ConductorFresnel, FresnelTerm::kConductor>());
+  add_lobe<D, kD, NoFresnel, FresnelTerm::kNone>(out);
+  add_lobe<D, kD, SchlickFresnel, FresnelTerm::kSchlick>(out);
+  add_lobe<D, kD, DielectricFresnel, FresnelTerm::kDielectric>(out);
+  add_lobe<D, kD, ConductorFresnel, FresnelTerm::kConductor>(out);
 }
 
 const LobeFunctions* find_lobe(const Component& component) {

@@ -1,17 +1,19 @@
 // Hand-written derivatives for the common few-parameter models, in the fitter's
 // unconstrained variables u (identity for the scales, log for exponents and roughnesses,
 // logistic for the bounded Fresnel parameters): sums of Lambert and Blinn-Phong components
-// (lambert+blinn_phong, blinn_phong, ...), and sums of Lambert and isotropic microfacet
-// lobes, GGX or Beckmann, each with or without a Fresnel term (lambert+ggx,
-// lambert+ggx_schlick, lambert+ggx_schlick+ggx, lambert+beckmann_conductor, ...; the lobes
-// are fitter_microfacet.h's). Every other model uses the Jets of its template (fitter.cc),
-// among them a model with both Blinn-Phong and microfacet lobes: the two kinds keep
-// different per-sample terms (DirectionTerms, MicrofacetTerms), and a sum of both is rare
-// enough not to pay for a third; likewise the anisotropic lobes and Ward. The Jets stay the
-// reference: the values here are the same expressions in the same order as lambert.h and
-// blinn_phong.h, so both paths give bit-identical model values (the microfacet lobes: the
-// same formulas regrouped, within a few ulps), and tests/brdf/fit/fitter_analytic_test.cc
-// checks the derivatives against the Jets and with ceres::GradientChecker.
+// (lambert+blinn_phong, blinn_phong, ...), and sums of Lambert and microfacet lobes, GGX or
+// Beckmann, isotropic or anisotropic, each with or without a Fresnel term (lambert+ggx,
+// lambert+ggx_schlick, lambert+ggx_schlick+ggx, lambert+beckmann_conductor,
+// lambert+ggx_aniso, ...; the lobes are fitter_microfacet.h's and fitter_microfacet_aniso.h's),
+// up to kMaxAnalyticParameters parameters. Every other model uses the Jets of its template
+// (fitter.cc), among them Ward and a model with both Blinn-Phong and microfacet lobes: the two
+// kinds keep different per-sample terms (DirectionTerms, MicrofacetTerms), and a sum of both
+// is rare enough not to pay for a third. The Jets stay the reference: the values here are the same
+// expressions in the same order as lambert.h and blinn_phong.h, so both paths give bit-identical
+// model values (the isotropic microfacet lobes: the same formulas regrouped, within a few ulps; the
+// anisotropic ones: the template's expressions, bit-identical), and
+// tests/brdf/fit/fitter_analytic_test.cc checks the derivatives against the Jets and with
+// ceres::GradientChecker.
 //
 // What depends on the directions only is computed once per data set: Blinn-Phong's
 // cos^n θ_h = exp(n · ½ sin²θ_h · log(1 − sin²θ_h)/sin²θ_h) (blinn_phong.h) in DirectionTerms,
@@ -19,7 +21,8 @@
 // for the microfacet lobes the half vector's angles, each direction's cos θ and sin²θ and
 // cos θ_d in MicrofacetTerms, so that a GGX pass costs two square roots and a few divisions
 // per sample instead of the geometry in Jets (Beckmann: an exp, and an exp and an erfc per
-// direction off its G1 = 1 branch).
+// direction off its G1 = 1 branch; an anisotropic lobe also turns the directions into its
+// frame).
 //
 //   Lambert       m = ρ/π                          ∂m/∂ρ = 1/π
 //   Blinn-Phong   m = k_s (n + 8)/(8π) · L,  L = exp(n g),  g = ½ sin²θ_h · log1m(sin²θ_h)
@@ -27,6 +30,7 @@
 //                 ∂m/∂n   = k_s/(8π) · L · (1 + (n + 8) g)
 //   microfacet    m = ¼ k_s F(cos θ_d) D g_i g_o (cook_torrance.h): the formulas of D, G1,
 //                 F and their derivatives, with their sources, in fitter_microfacet.h
+//                 (isotropic) and fitter_microfacet_aniso.h (anisotropic)
 // and ∂m/∂u = ∂m/∂p · dp/du through the parameter's transform (parameter.h); L is 0 with
 // zero derivatives where n g < −700 (internal::exp_clamped), Beckmann's D likewise where
 // its exponent is below −700, and the model is 0 with zero derivatives when a direction is
@@ -58,7 +62,7 @@ struct DirectionTerms {
 struct LobeFunctions;
 
 // The largest model the hand-written path takes (the size of its stack arrays).
-inline constexpr int kMaxAnalyticParameters = 8;
+inline constexpr int kMaxAnalyticParameters = 10;
 
 class AnalyticModel {
  public:

@@ -64,6 +64,8 @@ struct MicrofacetTerms {
   double ci, si;      // cos θ_i and ω_i,x² + ω_i,y²
   double co, so;      // the same of ω_o
   double cos_d;       // cos θ_d = ω_i · h/|h|, as cook_torrance.h
+  double wix, wiy;    // ω_i's x and y, turned into the frame of an anisotropic lobe
+  double wox, woy;    // (fitter_microfacet_aniso.h)
 };
 
 enum class MicrofacetDistribution { kGgx, kBeckmann };

@@ -1,11 +1,11 @@
-// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and for Lambert + the isotropic
-// microfacet lobes, GGX and Beckmann with each Fresnel term (brdf/fit/src/fitter_analytic.h,
-// fitter_microfacet.h), and its own normal-equations Levenberg-Marquardt
-// (brdf/fit/src/fitter_normal_lm.h): ceres::GradientChecker on hard parameter points (n = 10⁴,
-// α from 0.0005 to 1, Fresnel parameters over their ranges, grazing directions, every loss,
-// with and without σ and weights, robust losses), the Jets of the model's template as the
-// reference (values bit-identical for Blinn-Phong, within 10⁻¹³ for the microfacet lobes,
-// derivatives to rounding), the LM against Ceres on the same problem, and whole fits on
+// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and for Lambert + the microfacet
+// lobes, GGX and Beckmann, isotropic and anisotropic, with each Fresnel term
+// (brdf/fit/src/fitter_analytic.h, fitter_microfacet.h, fitter_microfacet_aniso.h), and its own
+// normal-equations Levenberg-Marquardt (brdf/fit/src/fitter_normal_lm.h): ceres::GradientChecker on
+// hard parameter points (n = 10⁴, α from 0.0005 to 1, Fresnel parameters over their ranges, grazing
+// directions, every loss, with and without σ and weights, robust losses), the Jets of the model's
+// template as the reference (values bit-identical for Blinn-Phong, within 10⁻¹³ for the microfacet
+// lobes, derivatives to rounding), the LM against Ceres on the same problem, and whole fits on
 // either path to the same answer.
 #include "fitter_analytic.h"
 
@@ -210,14 +210,29 @@ struct Residuals {
 
 // A GradientChecker probe at `params` (m's parameters), to 10⁻⁶ relative; a failure says
 // `what` was probed.
+//
+// With column_floor > 0, an entry that the checker finds off passes when it is within 10⁻⁶ of
+// column_floor times the largest entry of its column: for the angle of an anisotropic lobe,
+// whose derivative is 10⁻⁸ of its column's largest where the half vector is at the normal,
+// and where Ridders' differences in degrees are 10⁻¹⁰ off, below what they resolve there.
 void expect_probe_passes(const ceres::GradientChecker& checker, const Model& m,
-                         const std::vector<double>& params, const std::string& what) {
+                         const std::vector<double>& params, const std::string& what,
+                         double column_floor = 0) {
   const std::vector<double> u = to_u(m, params);
   const double* blocks[] = {u.data()};
   ceres::GradientChecker::ProbeResults results;
-  EXPECT_TRUE(checker.Probe(blocks, 1e-6, &results))
-      << what << ": worst relative " << results.maximum_relative_error << "\n"
-      << results.error_log;
+  if (checker.Probe(blocks, 1e-6, &results)) return;
+  const auto& a = results.jacobians[0];
+  const auto& b = results.numeric_jacobians[0];
+  double worst = 0;  // in units of 10⁻⁶ of the entry or of the column's floor
+  for (Eigen::Index col = 0; col < b.cols(); ++col) {
+    const double floor = column_floor * b.col(col).cwiseAbs().maxCoeff();
+    for (Eigen::Index row = 0; row < b.rows(); ++row)
+      worst = std::max(worst, std::abs(a(row, col) - b(row, col)) /
+                                  (1e-6 * std::max(std::abs(b(row, col)), floor) + 1e-300));
+  }
+  EXPECT_LE(worst, 1.0) << what << ": worst relative " << results.maximum_relative_error << "\n"
+                        << results.error_log;
 }
 
 // ceres::GradientChecker over m's hand-written Jacobian on d (loss case lc) at pt and off it:
@@ -226,7 +241,7 @@ void expect_probe_passes(const ceres::GradientChecker& checker, const Model& m,
 // kink. With `lobe_only` the model is the lobe alone (ρ dropped from the parameters). Returns
 // the number of probes.
 int probe_around(const Model& m, const AnalyticModel& analytic, const FitData& d, const Point& pt,
-                 const LossCase& lc, bool lobe_only = false) {
+                 const LossCase& lc, bool lobe_only = false, double column_floor = 0) {
   const Residuals r(m, analytic, d, loss_options(lc));
   const auto cost = internal::make_analytic_block_cost(r.res, 0, d.size());
   const std::vector<const ceres::Manifold*>* manifolds = nullptr;
@@ -241,7 +256,8 @@ int probe_around(const Model& m, const AnalyticModel& analytic, const FitData& d
     expect_probe_passes(
         checker, m, p,
         (::testing::Message() << pt.name << ", " << describe(lc) << ", shift " << shift)
-            .GetString());
+            .GetString(),
+        column_floor);
     ++probes;
   }
   return probes;
@@ -433,28 +449,31 @@ TEST(FitterAnalytic, GenericSumsGiveTheTemplatesValues) {
   }
 }
 
-TEST(FitterAnalytic, SumsOfLambertAndIsotropicMicrofacetLobesHaveIt) {
-  for (const char* name : {"lambert+ggx", "lambert+ggx_schlick", "lambert+ggx_dielectric",
-                           "lambert+ggx_conductor", "lambert+beckmann", "lambert+beckmann_schlick",
-                           "lambert+beckmann_dielectric", "lambert+beckmann_conductor"}) {
+TEST(FitterAnalytic, SumsOfLambertAndMicrofacetLobesHaveIt) {
+  for (const char* name :
+       {"lambert+ggx", "lambert+ggx_schlick", "lambert+ggx_dielectric", "lambert+ggx_conductor",
+        "lambert+beckmann", "lambert+beckmann_schlick", "lambert+beckmann_dielectric",
+        "lambert+beckmann_conductor", "lambert+ggx_aniso", "lambert+ggx_aniso_schlick",
+        "lambert+beckmann_aniso_conductor"}) {
     const auto a = AnalyticModel::make(model(name));
     ASSERT_TRUE(a) << name;
     EXPECT_TRUE(a->is_lambert_microfacet()) << name;
     EXPECT_TRUE(a->uses_microfacet()) << name;
     EXPECT_FALSE(a->is_lambert_blinn_phong()) << name;
   }
-  for (const char* name : {"ggx", "beckmann_conductor", "lambert+ggx+ggx",
-                           "lambert+ggx_schlick+ggx", "lambert+beckmann+ggx_dielectric"}) {
+  for (const char* name :
+       {"ggx", "beckmann_conductor", "lambert+ggx+ggx", "lambert+ggx_schlick+ggx",
+        "lambert+beckmann+ggx_dielectric", "lambert+ggx_aniso+ggx"}) {
     const auto a = AnalyticModel::make(model(name));
     ASSERT_TRUE(a) << name;
     EXPECT_FALSE(a->is_lambert_microfacet()) << name;
     EXPECT_TRUE(a->uses_microfacet()) << name;
   }
   EXPECT_FALSE(AnalyticModel::make(model("lambert+blinn_phong"))->uses_microfacet());
-  // The anisotropic variants, Ward, and a model with both lobe kinds keep the Jets.
+  // Ward, a model with both lobe kinds, and one beyond kMaxAnalyticParameters keep the Jets.
   for (const char* name :
-       {"lambert+ggx_aniso", "lambert+ggx_aniso_schlick", "lambert+beckmann_aniso_conductor",
-        "lambert+ward", "lambert+ggx+blinn_phong", "lambert+beckmann_schlick+blinn_phong"})
+       {"lambert+ward", "lambert+ggx+blinn_phong", "lambert+beckmann_schlick+blinn_phong",
+        "lambert+ggx_aniso_conductor+ggx_conductor"})
     EXPECT_FALSE(AnalyticModel::make(model(name))) << name;
 }
 
@@ -517,10 +536,22 @@ const std::vector<Point>& lobe_points() {
   return p;
 }
 
-// The case's points: lobe_points() with the Fresnel parameters `fresnel` appended, named by
-// them.
-std::vector<Point> case_points(const std::vector<std::vector<double>>& fresnel) {
+// An anisotropic lobe's (α_y, φ) at point k: α_y = 1.7 α_x, φ over its period (not 0,
+// where the angle's u is 0 and Ridders' first step, relative to it, is too small).
+std::vector<double> anisotropy(std::size_t k, double alpha_x) {
+  constexpr double kAngles[] = {30, -60, 10, 90, 45, -15, 75};
+  return {1.7 * alpha_x, kAngles[k % std::size(kAngles)]};
+}
+
+// The case's points: lobe_points() with, for an anisotropic lobe, its α_y and φ, and the
+// Fresnel parameters `fresnel` appended, named by them.
+std::vector<Point> case_points(const std::vector<std::vector<double>>& fresnel, bool aniso) {
   std::vector<Point> out = lobe_points();
+  for (std::size_t k = 0; k < out.size() && aniso; ++k) {
+    const std::vector<double> a = anisotropy(k, out[k].params[2]);
+    out[k].params.insert(out[k].params.end(), a.begin(), a.end());
+    out[k].name += ", alpha_y " + std::to_string(a[0]) + ", angle " + std::to_string(a[1]);
+  }
   for (std::size_t k = 0; k < out.size() && !fresnel.empty(); ++k) {
     const std::vector<double>& f = fresnel[k % fresnel.size()];
     out[k].params.insert(out[k].params.end(), f.begin(), f.end());
@@ -534,19 +565,27 @@ class MicrofacetAnalytic : public ::testing::TestWithParam<LobeCase> {
  protected:
   const Model full = model("lambert+" + GetParam().lobe);
   const Model lobe = model(GetParam().lobe);
-  const std::vector<Point> pts = case_points(GetParam().fresnel);
+  const bool aniso = GetParam().lobe.find("_aniso") != std::string::npos;
+  const std::vector<Point> pts = case_points(GetParam().fresnel, aniso);
+  // The first Fresnel parameter's index in Lambert + the lobe (P when there is none).
+  const int fresnel_column =
+      full.num_parameters() -
+      (GetParam().fresnel.empty() ? 0 : static_cast<int>(GetParam().fresnel[0].size()));
 };
 
 // ceres::GradientChecker on every point and loss: the hand-written Jacobian in u = (ρ, k_s,
-// log α, the Fresnel parameters' u), at the truth and at other roughnesses. At α <= 0.005 the
+// log α, the Fresnel parameters' u; anisotropic: log α_x, log α_y, φ in degrees, then the
+// Fresnel parameters'), at the truth and at other roughnesses. At α <= 0.005 the
 // lobe's peak is 10⁶ times the diffuse term or more, whose column finite differences then
 // cannot resolve (relative errors of 10⁻⁶ to 10⁻³ against its exact 1/π): there the checker
 // sees the lobe alone (u = (k_s, log α, ...)) on the same data, and the diffuse column is
 // checked against the Jets below. Beckmann's directions far from the peak are left out here
 // (a lobe of e^−100 has derivatives that finite differences cannot resolve) and checked
-// against the Jets too.
+// against the Jets too. An anisotropic lobe's angle column: see expect_probe_passes; and
+// not with the plain cosine loss on the lobe alone, whose residuals there are 3·10⁴, where
+// Ridders' differences in the angle are 10⁻³ off (the Jets agree to 10⁻¹³).
 TEST_P(MicrofacetAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
-  int probes = 0;
+  int probes = 0, skipped = 0;
   for (const Point& pt : pts) {
     const bool lobe_only = pt.params[2] < 0.01;
     const Model& m = lobe_only ? lobe : full;
@@ -559,21 +598,29 @@ TEST_P(MicrofacetAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
     if (lobe_only) p.erase(p.begin());
     const bool broad = !is_beckmann(full) && pt.params[2] >= 0.001;
     for (const LossCase& lc : loss_cases()) {
+      if (aniso && lobe_only && lc.loss == FitLoss::kCosineL2 && !lc.sigma) {
+        skipped += 3;
+        continue;
+      }
       const FitData d =
           microfacet_data(m, p, pt.theta_d_max_deg, lc.sigma, lc.weight, false, broad);
-      probes += probe_around(m, *analytic, d, pt, lc, lobe_only);
+      probes += probe_around(m, *analytic, d, pt, lc, lobe_only, aniso ? 1e-2 : 0.0);
     }
   }
-  EXPECT_EQ(probes, static_cast<int>(pts.size()) * (12 * 3 + 3));
+  EXPECT_EQ(probes + skipped, static_cast<int>(pts.size()) * (12 * 3 + 3));
+  EXPECT_LE(skipped, 3 * 2 * 3);  // the three points of α <= 0.005, two cases each
 }
 
-// A Jacobian with the α column, or the first Fresnel parameter's, 10 % off is caught.
+// A Jacobian with the α (α_x) column, the angle's, or the first Fresnel parameter's 10 % off
+// is caught.
 TEST_P(MicrofacetAnalytic, GradientCheckerRejectsAWrongJacobian) {
   const Point& pt = pts[4];
   const FitData d =
       microfacet_data(full, pt.params, pt.theta_d_max_deg, false, false, false, !is_beckmann(full));
   expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01);
-  if (full.num_parameters() > 3) expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01, 3);
+  if (aniso) expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01, 4);
+  if (fresnel_column < full.num_parameters())
+    expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01, fresnel_column);
 }
 
 // The largest relative differences seen of values and derivatives.
@@ -585,7 +632,8 @@ struct Worst {
 // Values and derivatives of the hand-written path on d against the template's (c.P
 // parameters), within 10⁻¹³ and 10⁻¹¹, and the model 0 with zero derivatives on the two
 // horizon samples at d's end.
-void expect_agrees_with_jets(const JetComparison& c, const std::string& what, Worst& worst) {
+void expect_agrees_with_jets(const JetComparison& c, int fresnel_column, const std::string& what,
+                             Worst& worst) {
   std::vector<double> p(static_cast<std::size_t>(c.P)), dp(p.size());
   c.r.res.parameters(c.u.data(), p.data(), dp.data());
   for (std::size_t i = 0; i < c.d.size(); ++i) {
@@ -599,8 +647,10 @@ void expect_agrees_with_jets(const JetComparison& c, const std::string& what, Wo
     for (int j = 0; j < c.P; ++j) {
       const double a = c.derivative(i, j), b = c.reference(i, j);
       // ∂r/∂log α is the lobe's slope · m times a sum of terms of order 1 that cancel
-      // where ∂D/∂α = 0 (t = 1): relative to that scale, |k_s · ∂r/∂k_s|, there.
-      const double scale = j == 2 ? std::abs(p[1] * c.derivative(i, 1)) : 0.0;
+      // where ∂D/∂α = 0 (t = 1): relative to that scale, |k_s · ∂r/∂k_s|, there; likewise
+      // an anisotropic lobe's α_y and angle.
+      const bool roughness = j >= 2 && j < fresnel_column;
+      const double scale = roughness ? std::abs(p[1] * c.derivative(i, 1)) : 0.0;
       const double err = std::abs(a - b) / (std::abs(b) + scale + 1e-300);
       if (b != 0 || a != 0) worst.derivative = std::max(worst.derivative, err);
       EXPECT_LE(err, 1e-11) << what << ", sample " << i << ", parameter " << j << ": " << a
@@ -623,7 +673,7 @@ TEST_P(MicrofacetAnalytic, AgreesWithTheJetsOfTheTemplate) {
   Worst worst;
   std::vector<Point> all = pts;
   if (!GetParam().bounds.empty()) {
-    const std::vector<Point> b = case_points(GetParam().bounds);
+    const std::vector<Point> b = case_points(GetParam().bounds, aniso);
     all.insert(all.end(), b.begin(), b.end());
   }
   for (const Point& pt : all) {
@@ -631,7 +681,7 @@ TEST_P(MicrofacetAnalytic, AgreesWithTheJetsOfTheTemplate) {
       FitData d = microfacet_data(full, pt.params, pt.theta_d_max_deg, lc.sigma, lc.weight);
       add_horizon_pairs(d, lc);
       const JetComparison c(full, *analytic, d, pt, lc);
-      expect_agrees_with_jets(c, pt.name + ", " + describe(lc), worst);
+      expect_agrees_with_jets(c, fresnel_column, pt.name + ", " + describe(lc), worst);
     }
   }
   std::printf("%s: worst relative value difference %.3g, derivative %.3g over %d samples\n",
@@ -688,7 +738,15 @@ INSTANTIATE_TEST_SUITE_P(
                       LobeCase{"beckmann", {}, {}},
                       LobeCase{"beckmann_schlick", kSchlick, kSchlickBounds},
                       LobeCase{"beckmann_dielectric", kDielectric, kDielectricBounds},
-                      LobeCase{"beckmann_conductor", kConductor, kConductorBounds}),
+                      LobeCase{"beckmann_conductor", kConductor, kConductorBounds},
+                      LobeCase{"ggx_aniso", {}, {}},
+                      LobeCase{"ggx_aniso_schlick", kSchlick, kSchlickBounds},
+                      LobeCase{"ggx_aniso_dielectric", kDielectric, kDielectricBounds},
+                      LobeCase{"ggx_aniso_conductor", kConductor, kConductorBounds},
+                      LobeCase{"beckmann_aniso", {}, {}},
+                      LobeCase{"beckmann_aniso_schlick", kSchlick, kSchlickBounds},
+                      LobeCase{"beckmann_aniso_dielectric", kDielectric, kDielectricBounds},
+                      LobeCase{"beckmann_aniso_conductor", kConductor, kConductorBounds}),
     [](const ::testing::TestParamInfo<LobeCase>& param) { return param.param.lobe; });
 
 // Synthetic Lambert + Blinn-Phong data as gonio-bench-fit draws it: half uniform, half near
@@ -844,7 +902,7 @@ void expect_fast_fit_as_with_jets(const FitSummary& a, const FitSummary& c,
   EXPECT_TRUE(a.covariance_ok && c.covariance_ok);
   EXPECT_NEAR(a.final_cost, c.final_cost, 1e-10 * c.final_cost);
   for (std::size_t j = 0; j < c.params.size(); ++j) {
-    EXPECT_NEAR(a.params[j], c.params[j], 1e-7 * c.params[j]) << a.names[j];
+    EXPECT_NEAR(a.params[j], c.params[j], 1e-7 * std::abs(c.params[j])) << a.names[j];
     EXPECT_NEAR(a.stderrs[j], c.stderrs[j], 1e-5 * c.stderrs[j]) << a.names[j];
     EXPECT_NEAR(a.params[j], truth[j], 6 * a.stderrs[j]) << a.names[j];
   }
@@ -911,6 +969,14 @@ TEST(FitterAnalytic, FresnelLobeFitsGiveTheSameAnswerOnEveryPath) {
                                  {{{0.2, 0.8, 0.1, 1.5}, 89.5, false}});
   expect_same_fits_on_both_paths("lambert+ggx_conductor",
                                  {{{0.02, 0.9, 0.05, 0.3, 3.0}, 89.5, false}});
+}
+
+// Whole fits of Lambert and an anisotropic lobe (truth in canonical form: α_x >= α_y, the
+// angle in [−90, 90)): the same on both paths.
+TEST(FitterAnalytic, AnisotropicLobeFitsGiveTheSameAnswerOnEveryPath) {
+  expect_same_fits_on_both_paths("lambert+ggx_aniso", {{{0.2, 0.6, 0.16, 0.08, 30}, 89.5, false}});
+  expect_same_fits_on_both_paths("lambert+beckmann_aniso_schlick",
+                                 {{{0.3, 0.7, 0.2, 0.1, -40, 0.3}, 89.5, false}});
 }
 
 }  // namespace

@@ -9,13 +9,14 @@
 // automatic derivatives (one pass of the models' Jet evaluation per block for models of
 // up to kJetStride parameters, ceres::DynamicAutoDiffCostFunction beyond) and Ceres's
 // threads over the blocks. Sums of Lambert and Blinn-Phong components, and sums of Lambert
-// and isotropic microfacet lobes (GGX or Beckmann, each with F = 1, Schlick's, the exact
-// dielectric or the exact conductor Fresnel term: lambert+ggx_schlick,
-// lambert+beckmann_conductor, lambert+ggx_schlick+ggx, ...) have hand-written derivatives
-// instead (brdf/fit/src/fitter_analytic.h and fitter_microfacet.h, checked against the Jets
-// and by ceres::GradientChecker in tests/brdf/fit/fitter_analytic_test.cc), with what depends
-// on the directions computed once a fit; a model mixing Blinn-Phong and microfacet lobes,
-// the anisotropic lobes and the other models keep the Jets. On the hand-written path the
+// and microfacet lobes (GGX or Beckmann, isotropic or anisotropic, each with F = 1,
+// Schlick's, the exact dielectric or the exact conductor Fresnel term: lambert+ggx_schlick,
+// lambert+beckmann_conductor, lambert+ggx_schlick+ggx, lambert+ggx_aniso, ...) have
+// hand-written derivatives instead (brdf/fit/src/fitter_analytic.h, fitter_microfacet.h and
+// fitter_microfacet_aniso.h, checked against the Jets and by ceres::GradientChecker in
+// tests/brdf/fit/fitter_analytic_test.cc), with what depends on the directions computed once
+// a fit; a model mixing Blinn-Phong and microfacet lobes, Ward and the other models keep the
+// Jets. On the hand-written path the
 // refinement of a subsampled fit's winner on all the samples runs as gonio's own
 // Levenberg-Marquardt on the P × P normal equations, accumulated block by block in parallel
 // (brdf/fit/src/fitter_normal_lm.h, Ceres's trust-region rules). FitSummary::solver says
