@@ -8,6 +8,7 @@
 
 #include "fitter_microfacet_aniso.h"
 #include "fitter_parallel.h"
+#include "fitter_ward.h"
 #include "gonio/brdf/fresnel.h"
 #include "gonio/brdf/internal/math.h"
 #include "gonio/brdf/microfacet.h"
@@ -47,7 +48,7 @@ std::optional<AnalyticModel> AnalyticModel::make(const Model& model) {
       a.terms_.push_back({Kind::kLambert, model.offset(c)});
     else if (comp.name() == "blinn_phong" && comp.num_parameters() == 2)
       a.terms_.push_back({Kind::kBlinnPhong, model.offset(c)});
-    // The microfacet lobes, isotropic and anisotropic.
+    // The microfacet lobes, isotropic and anisotropic, and Ward's (on the same terms).
     else if (const LobeFunctions* lobe = find_lobe(comp))
       a.terms_.push_back({Kind::kMicrofacet, model.offset(c), lobe});
     else
@@ -452,6 +453,8 @@ const LobeFunctions* find_lobe(const Component& component) {
     std::vector<LobeFunctions> out;
     add_lobes<Ggx, MicrofacetDistribution::kGgx>(&out);
     add_lobes<Beckmann, MicrofacetDistribution::kBeckmann>(&out);
+    out.push_back(lobe_functions<WardLobe<false>>("ward"));
+    out.push_back(lobe_functions<WardLobe<true>>("ward_aniso"));
     return out;
   }();
   for (const LobeFunctions& lobe : lobes)

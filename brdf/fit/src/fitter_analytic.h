@@ -1,19 +1,20 @@
 // Hand-written derivatives for the common few-parameter models, in the fitter's
-// unconstrained variables u (identity for the scales, log for exponents and roughnesses,
-// logistic for the bounded Fresnel parameters): sums of Lambert and Blinn-Phong components
-// (lambert+blinn_phong, blinn_phong, ...), and sums of Lambert and microfacet lobes, GGX or
-// Beckmann, isotropic or anisotropic, each with or without a Fresnel term (lambert+ggx,
-// lambert+ggx_schlick, lambert+ggx_schlick+ggx, lambert+beckmann_conductor,
-// lambert+ggx_aniso, ...; the lobes are fitter_microfacet.h's and fitter_microfacet_aniso.h's),
-// up to kMaxAnalyticParameters parameters. Every other model uses the Jets of its template
-// (fitter.cc), among them Ward and a model with both Blinn-Phong and microfacet lobes: the two
-// kinds keep different per-sample terms (DirectionTerms, MicrofacetTerms), and a sum of both
-// is rare enough not to pay for a third. The Jets stay the reference: the values here are the same
-// expressions in the same order as lambert.h and blinn_phong.h, so both paths give bit-identical
-// model values (the isotropic microfacet lobes: the same formulas regrouped, within a few ulps; the
-// anisotropic ones: the template's expressions, bit-identical), and
-// tests/brdf/fit/fitter_analytic_test.cc checks the derivatives against the Jets and with
-// ceres::GradientChecker.
+// unconstrained variables u (identity for the scales and angles, log for exponents and
+// roughnesses, logistic for the bounded Fresnel parameters): sums of Lambert and Blinn-Phong
+// components (lambert+blinn_phong, blinn_phong, ...), and sums of Lambert and microfacet
+// lobes, GGX or Beckmann, isotropic or anisotropic, each with or without a Fresnel term
+// (lambert+ggx, lambert+ggx_schlick, lambert+ggx_schlick+ggx, lambert+beckmann_conductor,
+// lambert+ggx_aniso, ...; fitter_microfacet.h, fitter_microfacet_aniso.h), or Ward's lobe,
+// isotropic or anisotropic (fitter_ward.h, on the microfacet lobes' terms), up to
+// kMaxAnalyticParameters parameters. Every other model uses the Jets of its template
+// (fitter.cc), among them a model with both Blinn-Phong and microfacet or Ward lobes: the
+// two kinds keep different per-sample terms (DirectionTerms, MicrofacetTerms), and a sum of
+// both is rare enough not to pay for a third. The Jets stay the reference: the values here
+// are the same expressions in the same order as lambert.h and blinn_phong.h, so both paths
+// give bit-identical model values (the isotropic microfacet lobes: the same formulas
+// regrouped, within a few ulps; the anisotropic ones and Ward: the template's expressions,
+// bit-identical), and tests/brdf/fit/fitter_analytic_test.cc checks the derivatives against
+// the Jets and with ceres::GradientChecker.
 //
 // What depends on the directions only is computed once per data set: Blinn-Phong's
 // cos^n θ_h = exp(n · ½ sin²θ_h · log(1 − sin²θ_h)/sin²θ_h) (blinn_phong.h) in DirectionTerms,
@@ -31,10 +32,11 @@
 //   microfacet    m = ¼ k_s F(cos θ_d) D g_i g_o (cook_torrance.h): the formulas of D, G1,
 //                 F and their derivatives, with their sources, in fitter_microfacet.h
 //                 (isotropic) and fitter_microfacet_aniso.h (anisotropic)
+//   Ward          m = k_s/(π α_x α_y) · (h·h)/h_z⁴ · exp(−e) (ward.h): in fitter_ward.h
 // and ∂m/∂u = ∂m/∂p · dp/du through the parameter's transform (parameter.h); L is 0 with
-// zero derivatives where n g < −700 (internal::exp_clamped), Beckmann's D likewise where
-// its exponent is below −700, and the model is 0 with zero derivatives when a direction is
-// on or below the horizon.
+// zero derivatives where n g < −700 (internal::exp_clamped), Beckmann's D and Ward's lobe
+// likewise where their exponent is below −700, and the model is 0 with zero derivatives when a
+// direction is on or below the horizon.
 #pragma once
 
 #include <ceres/cost_function.h>

@@ -1,12 +1,13 @@
-// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and for Lambert + the microfacet
-// lobes, GGX and Beckmann, isotropic and anisotropic, with each Fresnel term
-// (brdf/fit/src/fitter_analytic.h, fitter_microfacet.h, fitter_microfacet_aniso.h), and its own
-// normal-equations Levenberg-Marquardt (brdf/fit/src/fitter_normal_lm.h): ceres::GradientChecker on
-// hard parameter points (n = 10⁴, α from 0.0005 to 1, Fresnel parameters over their ranges, grazing
-// directions, every loss, with and without σ and weights, robust losses), the Jets of the model's
-// template as the reference (values bit-identical for Blinn-Phong, within 10⁻¹³ for the microfacet
-// lobes, derivatives to rounding), the LM against Ceres on the same problem, and whole fits on
-// either path to the same answer.
+// The fitter's hand-written Jacobian for Lambert + Blinn-Phong and for Lambert + the
+// microfacet lobes, GGX and Beckmann, isotropic and anisotropic, with each Fresnel term, and
+// Ward's (brdf/fit/src/fitter_analytic.h, fitter_microfacet.h, fitter_microfacet_aniso.h,
+// fitter_ward.h), and its own normal-equations Levenberg-Marquardt
+// (brdf/fit/src/fitter_normal_lm.h): ceres::GradientChecker on hard parameter points
+// (n = 10⁴, α from 0.0005 to 1, Fresnel parameters over their ranges, grazing directions,
+// every loss, with and without σ and weights, robust losses), the Jets of the model's
+// template as the reference (values bit-identical for Blinn-Phong, within 10⁻¹³ for the
+// microfacet lobes, derivatives to rounding), the LM against Ceres on the same problem, and
+// whole fits on either path to the same answer.
 #include "fitter_analytic.h"
 
 #include <ceres/ceres.h>
@@ -214,7 +215,9 @@ struct Residuals {
 // With column_floor > 0, an entry that the checker finds off passes when it is within 10⁻⁶ of
 // column_floor times the largest entry of its column: for the angle of an anisotropic lobe,
 // whose derivative is 10⁻⁸ of its column's largest where the half vector is at the normal,
-// and where Ridders' differences in degrees are 10⁻¹⁰ off, below what they resolve there.
+// and where Ridders' differences in degrees are 10⁻¹⁰ off, below what they resolve there; and
+// for Ward, whose ∂r/∂ρ under the Cauchy loss at 89.5° is 2·10⁻⁴ of its column and 1.006·10⁻⁶
+// off.
 void expect_probe_passes(const ceres::GradientChecker& checker, const Model& m,
                          const std::vector<double>& params, const std::string& what,
                          double column_floor = 0) {
@@ -362,7 +365,7 @@ TEST(FitterAnalytic, OnlySumsOfLambertAndBlinnPhongHaveIt) {
   EXPECT_TRUE(AnalyticModel::make(model("blinn_phong")));
   EXPECT_FALSE(AnalyticModel::make(model("blinn_phong")).value().is_lambert_blinn_phong());
   EXPECT_TRUE(AnalyticModel::make(model("lambert+blinn_phong+blinn_phong")));
-  EXPECT_FALSE(AnalyticModel::make(model("lambert+ward")));
+  EXPECT_FALSE(AnalyticModel::make(model("lambert+phong")));
   EXPECT_FALSE(AnalyticModel::make(model("phong")));
 }
 
@@ -454,7 +457,7 @@ TEST(FitterAnalytic, SumsOfLambertAndMicrofacetLobesHaveIt) {
        {"lambert+ggx", "lambert+ggx_schlick", "lambert+ggx_dielectric", "lambert+ggx_conductor",
         "lambert+beckmann", "lambert+beckmann_schlick", "lambert+beckmann_dielectric",
         "lambert+beckmann_conductor", "lambert+ggx_aniso", "lambert+ggx_aniso_schlick",
-        "lambert+beckmann_aniso_conductor"}) {
+        "lambert+beckmann_aniso_conductor", "lambert+ward", "lambert+ward_aniso"}) {
     const auto a = AnalyticModel::make(model(name));
     ASSERT_TRUE(a) << name;
     EXPECT_TRUE(a->is_lambert_microfacet()) << name;
@@ -470,10 +473,10 @@ TEST(FitterAnalytic, SumsOfLambertAndMicrofacetLobesHaveIt) {
     EXPECT_TRUE(a->uses_microfacet()) << name;
   }
   EXPECT_FALSE(AnalyticModel::make(model("lambert+blinn_phong"))->uses_microfacet());
-  // Ward, a model with both lobe kinds, and one beyond kMaxAnalyticParameters keep the Jets.
+  // Phong, a model with both lobe kinds, and one beyond kMaxAnalyticParameters keep the Jets.
   for (const char* name :
-       {"lambert+ward", "lambert+ggx+blinn_phong", "lambert+beckmann_schlick+blinn_phong",
-        "lambert+ggx_aniso_conductor+ggx_conductor"})
+       {"lambert+phong", "lambert+ward+blinn_phong", "lambert+ggx+blinn_phong",
+        "lambert+beckmann_schlick+blinn_phong", "lambert+ggx_aniso_conductor+ggx_conductor"})
     EXPECT_FALSE(AnalyticModel::make(model(name))) << name;
 }
 
@@ -488,12 +491,14 @@ struct LobeCase {
   std::vector<std::vector<double>> bounds;
 };
 
-bool is_beckmann(const Model& m) {
-  return m.component(m.num_components() - 1).name().starts_with("beckmann");
+// A Gaussian lobe (Beckmann's or Ward's), whose tails fall as e^(−tan²θ_h/α²).
+bool is_gaussian(const Model& m) {
+  const std::string& name = m.component(m.num_components() - 1).name();
+  return name.starts_with("beckmann") || name.starts_with("ward");
 }
 
 // Directions where a microfacet lobe of roughness α matters: tan θ_h = α √t for t from 0
-// (the peak) to 30 for GGX (D at 1/961 of its peak) and to 4 for Beckmann (e^−4; e^−11 for
+// (the peak) to 30 for GGX (D at 1/961 of its peak) and to 4 for Beckmann and Ward (e^−4; e^−11 for
 // the probes at α e^−0.5),
 // difference angles from 5° to theta_d_max (89.5°: both directions grazing), with `broad` a
 // few pairs far from the peak; measurements off by 2-6 %. With `stationary`, also t = 1,
@@ -508,7 +513,7 @@ FitData microfacet_data(const Model& m, const std::vector<double>& p, double the
   const double alpha = p[static_cast<std::size_t>(m.offset(m.num_components() - 1) + 1)];
   std::vector<double> ts;
   const std::vector<double> all =
-      is_beckmann(m) ? std::vector<double>{0.0, 0.1, 0.5, 1.0, 1.4, 2.5, 4.0}
+      is_gaussian(m) ? std::vector<double>{0.0, 0.1, 0.5, 1.0, 1.4, 2.5, 4.0}
                      : std::vector<double>{0.0, 0.1, 0.5, 1.0, 1.4, 3.0, 10.0, 30.0};
   for (double t : all)
     if (t != 1.0 || stationary) ts.push_back(t);
@@ -579,8 +584,8 @@ class MicrofacetAnalytic : public ::testing::TestWithParam<LobeCase> {
 // lobe's peak is 10⁶ times the diffuse term or more, whose column finite differences then
 // cannot resolve (relative errors of 10⁻⁶ to 10⁻³ against its exact 1/π): there the checker
 // sees the lobe alone (u = (k_s, log α, ...)) on the same data, and the diffuse column is
-// checked against the Jets below. Beckmann's directions far from the peak are left out here
-// (a lobe of e^−100 has derivatives that finite differences cannot resolve) and checked
+// checked against the Jets below. Beckmann's and Ward's directions far from the peak are left out
+// here (a lobe of e^−100 has derivatives that finite differences cannot resolve) and checked
 // against the Jets too. An anisotropic lobe's angle column: see expect_probe_passes; and
 // not with the plain cosine loss on the lobe alone, whose residuals there are 3·10⁴, where
 // Ridders' differences in the angle are 10⁻³ off (the Jets agree to 10⁻¹³).
@@ -596,7 +601,10 @@ TEST_P(MicrofacetAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
     // α = 0.0005, where the lobe is far below ε and the log residual (m − f)/ε near 0.
     std::vector<double> p = pt.params;
     if (lobe_only) p.erase(p.begin());
-    const bool broad = !is_beckmann(full) && pt.params[2] >= 0.001;
+    const bool broad = !is_gaussian(full) && pt.params[2] >= 0.001;
+    // The anisotropic lobes' angle, and Ward's, with a floor (expect_probe_passes).
+    const bool ward = GetParam().lobe.starts_with("ward");
+    const double floor = aniso || ward ? 1e-2 : 0.0;
     for (const LossCase& lc : loss_cases()) {
       if (aniso && lobe_only && lc.loss == FitLoss::kCosineL2 && !lc.sigma) {
         skipped += 3;
@@ -604,7 +612,7 @@ TEST_P(MicrofacetAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
       }
       const FitData d =
           microfacet_data(m, p, pt.theta_d_max_deg, lc.sigma, lc.weight, false, broad);
-      probes += probe_around(m, *analytic, d, pt, lc, lobe_only, aniso ? 1e-2 : 0.0);
+      probes += probe_around(m, *analytic, d, pt, lc, lobe_only, floor);
     }
   }
   EXPECT_EQ(probes + skipped, static_cast<int>(pts.size()) * (12 * 3 + 3));
@@ -616,7 +624,7 @@ TEST_P(MicrofacetAnalytic, GradientCheckerAcceptsTheJacobianAtHardPoints) {
 TEST_P(MicrofacetAnalytic, GradientCheckerRejectsAWrongJacobian) {
   const Point& pt = pts[4];
   const FitData d =
-      microfacet_data(full, pt.params, pt.theta_d_max_deg, false, false, false, !is_beckmann(full));
+      microfacet_data(full, pt.params, pt.theta_d_max_deg, false, false, false, !is_gaussian(full));
   expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01);
   if (aniso) expect_wrong_jacobian_caught(full, d, pt, 1.1, 0.01, 4);
   if (fresnel_column < full.num_parameters())
@@ -641,7 +649,8 @@ void expect_agrees_with_jets(const JetComparison& c, int fresnel_column, const s
     const double verr = mv == mt ? 0.0 : std::abs(mv - mt) / (std::abs(mt) + 1e-300);
     worst.value = std::max(worst.value, verr);
     EXPECT_LE(verr, 1e-13) << what << ", sample " << i << ": " << mv << " against " << mt;
-    EXPECT_NEAR(c.values[i], c.reference(i), 1e-13 * (1 + std::abs(c.reference(i))))
+    // The Jets' own value rounds differently (a Jet divides by multiplying by the inverse).
+    EXPECT_NEAR(c.values[i], c.reference(i), 1e-12 * (1 + std::abs(c.reference(i))))
         << what << ", sample " << i;
     ++worst.compared;
     for (int j = 0; j < c.P; ++j) {
@@ -746,7 +755,8 @@ INSTANTIATE_TEST_SUITE_P(
                       LobeCase{"beckmann_aniso", {}, {}},
                       LobeCase{"beckmann_aniso_schlick", kSchlick, kSchlickBounds},
                       LobeCase{"beckmann_aniso_dielectric", kDielectric, kDielectricBounds},
-                      LobeCase{"beckmann_aniso_conductor", kConductor, kConductorBounds}),
+                      LobeCase{"beckmann_aniso_conductor", kConductor, kConductorBounds},
+                      LobeCase{"ward", {}, {}}, LobeCase{"ward_aniso", {}, {}}),
     [](const ::testing::TestParamInfo<LobeCase>& param) { return param.param.lobe; });
 
 // Synthetic Lambert + Blinn-Phong data as gonio-bench-fit draws it: half uniform, half near
@@ -977,6 +987,12 @@ TEST(FitterAnalytic, AnisotropicLobeFitsGiveTheSameAnswerOnEveryPath) {
   expect_same_fits_on_both_paths("lambert+ggx_aniso", {{{0.2, 0.6, 0.16, 0.08, 30}, 89.5, false}});
   expect_same_fits_on_both_paths("lambert+beckmann_aniso_schlick",
                                  {{{0.3, 0.7, 0.2, 0.1, -40, 0.3}, 89.5, false}});
+}
+
+// Whole fits of Lambert + Ward, isotropic and anisotropic: the same on both paths.
+TEST(FitterAnalytic, WardFitsGiveTheSameAnswerOnEveryPath) {
+  expect_same_fits_on_both_paths("lambert+ward", {{{0.3, 0.5, 0.15}, 85, false}});
+  expect_same_fits_on_both_paths("lambert+ward_aniso", {{{0.2, 0.6, 0.2, 0.1, 60}, 89.5, true}});
 }
 
 }  // namespace

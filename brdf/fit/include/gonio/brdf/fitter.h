@@ -11,16 +11,16 @@
 // threads over the blocks. Sums of Lambert and Blinn-Phong components, and sums of Lambert
 // and microfacet lobes (GGX or Beckmann, isotropic or anisotropic, each with F = 1,
 // Schlick's, the exact dielectric or the exact conductor Fresnel term: lambert+ggx_schlick,
-// lambert+beckmann_conductor, lambert+ggx_schlick+ggx, lambert+ggx_aniso, ...) have
-// hand-written derivatives instead (brdf/fit/src/fitter_analytic.h, fitter_microfacet.h and
-// fitter_microfacet_aniso.h, checked against the Jets and by ceres::GradientChecker in
-// tests/brdf/fit/fitter_analytic_test.cc), with what depends on the directions computed once
-// a fit; a model mixing Blinn-Phong and microfacet lobes, Ward and the other models keep the
-// Jets. On the hand-written path the
-// refinement of a subsampled fit's winner on all the samples runs as gonio's own
-// Levenberg-Marquardt on the P × P normal equations, accumulated block by block in parallel
-// (brdf/fit/src/fitter_normal_lm.h, Ceres's trust-region rules). FitSummary::solver says
-// which ran. The losses:
+// lambert+beckmann_conductor, lambert+ggx_schlick+ggx, lambert+ggx_aniso, ...) or Ward lobes
+// (ward, ward_aniso) have hand-written derivatives instead (brdf/fit/src/fitter_analytic.h,
+// fitter_microfacet.h, fitter_microfacet_aniso.h and fitter_ward.h, checked against the Jets
+// and by ceres::GradientChecker in tests/brdf/fit/fitter_analytic_test.cc), with what depends
+// on the directions computed once a fit; a model mixing Blinn-Phong with microfacet or Ward
+// lobes, a model of more than 10 parameters and the other models keep the Jets. On the
+// hand-written path the refinement of a subsampled fit's winner on all the samples runs as
+// gonio's own Levenberg-Marquardt on the P × P normal equations, accumulated block by block
+// in parallel (brdf/fit/src/fitter_normal_lm.h, Ceres's trust-region rules).
+// FitSummary::solver says which ran. The losses:
 //   kLog       r = w (log(ε + m) − log(ε + f))          Löw et al. 2012; ALTA's log option
 //   kRelative  r = w (m − f) / (ε + f)
 //   kCosineL2  r = w (m − f) cos θ_i                     Ngan, Durand, Matusik 2005
