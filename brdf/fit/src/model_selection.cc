@@ -329,8 +329,28 @@ Result<void> Search::cross_validate(const std::vector<std::size_t>& finalists) {
   return {};
 }
 
+// A grown model whose growth does nothing at its optimum (a second lobe of zero scale, an
+// anisotropic lobe with equal widths): the model it grew from says the same with fewer
+// parameters.
+bool growth_idle(const Candidate& c) {
+  if (c.level < 2) return false;
+  for (const Degeneracy& d : c.summary.degeneracies)
+    if (d.kind == DegeneracyKind::kAtValue) return true;
+  return false;
+}
+
 // The lowest held-out loss, or the fewest parameters among those the data cannot tell from it.
-std::size_t Search::choose(const std::vector<std::size_t>& finalists) {
+std::size_t Search::choose(const std::vector<std::size_t>& all) {
+  std::vector<std::size_t> finalists;
+  for (std::size_t i : all) {
+    if (!growth_idle(out_.candidates[i])) {
+      finalists.push_back(i);
+      continue;
+    }
+    out_.reason += fmt::format("{} is left out: {}\n", out_.candidates[i].model,
+                               out_.candidates[i].summary.degeneracies.front().message);
+  }
+  if (finalists.empty()) finalists = all;
   std::optional<std::size_t> best;
   for (std::size_t i : finalists)
     if (out_.candidates[i].cv &&
