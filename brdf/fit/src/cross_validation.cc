@@ -129,7 +129,7 @@ PairedDifference paired_difference(const std::vector<double>& a, const std::vect
   if (n == 0) return {};
   double sum = 0, sum2 = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double x = a[i] - b[i];
+    const double x = std::max(a[i], kLossFloor) - std::max(b[i], kLossFloor);
     sum += x;
     sum2 += x * x;
   }

@@ -31,8 +31,12 @@ Result<CrossValidation> cross_validate(const Model& model, const std::vector<dou
                                        const FitData& d, const std::vector<int>& fold_of, int folds,
                                        const FitOptions& options, int* fits);
 
-// The paired comparison of two models' held-out losses on the same samples: the mean of
-// a − b and its standard error.
+// Held-out losses below this are rounding: two models that both fit exact data are not told
+// apart by it (the BIC's floor of (1e-6)² on the mean squared residual, fitter.h).
+inline constexpr double kLossFloor = 1e-12;
+
+// The paired comparison of two models' held-out losses on the same samples, each floored at
+// kLossFloor: the mean of a − b and its standard error.
 struct PairedDifference {
   double mean = 0, se = 0;
 };

@@ -351,11 +351,13 @@ std::size_t Search::choose(const std::vector<std::size_t>& all) {
                                out_.candidates[i].summary.degeneracies.front().message);
   }
   if (finalists.empty()) finalists = all;
+  // Held-out losses compared above rounding (internal::kLossFloor).
+  const auto heldout = [&](std::size_t i) {
+    return std::max(out_.candidates[i].cv->heldout, internal::kLossFloor);
+  };
   std::optional<std::size_t> best;
   for (std::size_t i : finalists)
-    if (out_.candidates[i].cv &&
-        (!best || out_.candidates[i].cv->heldout < out_.candidates[*best].cv->heldout))
-      best = i;
+    if (out_.candidates[i].cv && (!best || heldout(i) < heldout(*best))) best = i;
   if (!best) {
     const std::size_t b = finalists.front();
     out_.reason += fmt::format("no cross-validation: {} by BIC\n", out_.candidates[b].model);
@@ -370,7 +372,7 @@ std::size_t Search::choose(const std::vector<std::size_t>& all) {
     const bool same = d.mean <= o_.equivalence_se * d.se;
     const Candidate& k = out_.candidates[chosen];
     if (same && (c.num_parameters < k.num_parameters ||
-                 (c.num_parameters == k.num_parameters && c.cv->heldout < k.cv->heldout))) {
+                 (c.num_parameters == k.num_parameters && heldout(i) < heldout(chosen)))) {
       out_.reason += fmt::format(
           "{} is within the noise of {} (held-out Δ = {:.3g} ± {:.2g}) with {} parameters "
           "against {}\n",
@@ -380,8 +382,7 @@ std::size_t Search::choose(const std::vector<std::size_t>& all) {
   }
   std::optional<std::size_t> runner;
   for (std::size_t i : finalists)
-    if (i != chosen && out_.candidates[i].cv &&
-        (!runner || out_.candidates[i].cv->heldout < out_.candidates[*runner].cv->heldout))
+    if (i != chosen && out_.candidates[i].cv && (!runner || heldout(i) < heldout(*runner)))
       runner = i;
   if (runner) out_.runner_up = out_.candidates[*runner].model;
   return chosen;

@@ -28,8 +28,12 @@ constexpr int kTargets = 6;
 constexpr int kPerTarget = 80;
 constexpr const char* kJson = "application/json";
 
+// The fit result without its times: "time_s", and the phase times in the last line of a
+// selection's reason ("40 fits in 0.22 s: ... (0.20 s) ...").
 std::string without_time(const std::string& fit_json) {
-  return std::regex_replace(fit_json, std::regex(R"("time_s": [-0-9.e+]+)"), "\"time_s\": T");
+  const std::string t =
+      std::regex_replace(fit_json, std::regex(R"("time_s": [-0-9.e+]+)"), "\"time_s\": T");
+  return std::regex_replace(t, std::regex(R"([0-9]+\.[0-9]+ s\b)"), "T s");
 }
 
 class Runs : public ServerTest {
