@@ -34,9 +34,12 @@ gonio_add_program(gonio-bench-fit
     fit_bench.cc
     fit_bench_data.cc
     machine_info.cc
-  DEPS gonio::fit gonio::common CLI11::CLI11)
+  DEPS gonio::fit gonio::common CLI11::CLI11 nlohmann_json::nlohmann_json)
+# The sample-file rows time the product program, gonio-fit, as a lab runs it.
+add_dependencies(gonio-bench-fit gonio-fit)
 target_compile_definitions(gonio-bench-fit PRIVATE
-  GONIO_BENCH_SCIPY_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/scipy_fit_baseline.py")
+  GONIO_BENCH_SCIPY_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/scipy_fit_baseline.py"
+  GONIO_BENCH_GONIO_FIT="$<TARGET_FILE:gonio-fit>")
 
 # gonio-bench-pipeline: throughput of the pixel pipeline (HDR merge of a planned bracket and
 # patches to BRDF samples) in megapixels per second per core, beside a memcpy of the same

@@ -18,6 +18,7 @@ struct FitBenchConfig {
   bool quick = false;                       // a few seconds: two small sizes, one material
   std::string out_dir = "fit-bench";        // data files (removed after use) and the tables
   std::string self;                         // this program, to run its --fit-one child
+  std::string gonio_fit;                    // the product program, for the sample-file rows
   std::string python = "/usr/bin/python3";  // Debian's, with python3-scipy
   std::string scipy_script;                 // bench/scipy_fit_baseline.py
   bool scipy = true;
@@ -29,6 +30,12 @@ struct FitBenchConfig {
   // all. E.g. {"blinn"} runs glossy-blinn-phong and the two Blinn-Phong hard materials.
   std::vector<std::string> materials;
   bool all_settings = true;  // false: only gonio's defaults at every size (no variants)
+  bool binary = true;        // the binary-file rows (the fit alone, the --fit-one child)
+  bool csv = true;           // the sample-file rows: gonio-fit and scipy each read the CSV
+  // `gonio-fit --model auto` on a sample file of auto_size samples of each of these materials
+  // (by label); empty: no such table.
+  std::vector<std::string> auto_materials = {"plastic-ggx-schlick", "brushed-ggx-aniso"};
+  std::size_t auto_size = 100000;
 };
 
 // Runs the benchmark, prints the tables on stdout (progress on stderr) and writes them to

@@ -11,10 +11,13 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <tuple>
+#include <utility>
+
+#include "gonio/brdf/sample_file.h"
 
 namespace gonio::bench {
 namespace {
-
 
 constexpr char kMagic[8] = {'G', 'O', 'N', 'I', 'O', 'F', 'B', '1'};
 constexpr double kEpsilon = 1e-3;  // sr⁻¹, as FitOptions::epsilon
@@ -108,6 +111,12 @@ bool read_rows(std::FILE* f, std::size_t n, brdf::FitData* d) {
   return true;
 }
 
+// θ and φ of a unit vector in degrees, φ in (−180°, 180°].
+std::pair<double, double> angles_deg(const Vec3<double>& w) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  return {kDeg * std::atan2(std::hypot(w.x, w.y), w.z), kDeg * std::atan2(w.y, w.x)};
+}
+
 }  // namespace
 
 SampleSetPair make_samples(const brdf::Model& model, const Material& material, std::size_t n_fit,
@@ -133,6 +142,20 @@ Result<void> write_data_file(const std::string& path, const SampleSetPair& data)
       std::fflush(f.get()) != 0)
     return make_error(ErrorCode::kIo, "{}: write failed: {}", path, std::strerror(errno));
   return {};
+}
+
+Result<void> write_sample_csv(const std::string& path, const brdf::FitData& fit) {
+  brdf::SampleSet set;
+  set.origin = path;
+  set.has_brdf = true;
+  set.samples.resize(fit.size());
+  for (std::size_t i = 0; i < fit.size(); ++i) {
+    brdf::Sample& s = set.samples[i];
+    std::tie(s.theta_i_deg, s.phi_i_deg) = angles_deg(fit.wi[i]);
+    std::tie(s.theta_o_deg, s.phi_o_deg) = angles_deg(fit.wo[i]);
+    s.brdf = fit.f[i];
+  }
+  return brdf::write_sample_file(path, set);
 }
 
 Result<SampleSetPair> read_data_file(const std::string& path, bool with_held_out) {

@@ -45,6 +45,10 @@ SampleSetPair make_samples(const brdf::Model& model, const Material& material, s
                            std::size_t n_held);
 
 Result<void> write_data_file(const std::string& path, const SampleSetPair& data);
+// The fit rows as a gonio sample file (docs/reference.md §5.1 and §5.2), written by gonio's
+// own writer (17 significant digits): theta_i, phi_i, theta_o, phi_o in degrees and brdf, the
+// file a lab would have from a sweep, for gonio-fit and the scipy script's --csv mode.
+Result<void> write_sample_csv(const std::string& path, const brdf::FitData& fit);
 // The fit rows, or also the held-out ones; the error names the file and what is wrong.
 Result<SampleSetPair> read_data_file(const std::string& path, bool with_held_out);
 

@@ -11,6 +11,7 @@
 int main(int argc, char** argv) {
   gonio::bench::FitBenchConfig config;
   config.scipy_script = GONIO_BENCH_SCIPY_SCRIPT;
+  config.gonio_fit = GONIO_BENCH_GONIO_FIT;
   std::error_code ec;
   config.self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
   if (ec) config.self = argv[0];
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--sizes", config.sizes, "fit sample counts")->capture_default_str();
   app.add_option("--out-dir", config.out_dir, "for the data file and fit-bench.md")
       ->capture_default_str();
+  app.add_option("--gonio-fit", config.gonio_fit, "the gonio-fit program")->capture_default_str();
   app.add_option("--python", config.python, "the python with scipy")->capture_default_str();
   app.add_option("--scipy-script", config.scipy_script, "the baseline")->capture_default_str();
   app.add_flag("!--no-scipy", config.scipy, "gonio only");
@@ -35,6 +37,13 @@ int main(int argc, char** argv) {
                  "only materials whose label or model contains one of these (e.g. blinn)");
   app.add_flag("!--defaults-only", config.all_settings,
                "only gonio's default settings, no variants at 10^5 and up");
+  app.add_flag("!--no-binary", config.binary, "skip the binary-file rows (the fit alone)");
+  app.add_flag("!--no-csv", config.csv, "skip the sample-file rows (gonio-fit on a CSV)");
+  app.add_option("--auto-materials", config.auto_materials,
+                 "materials (labels) for the --model auto table; 'none': no table")
+      ->capture_default_str();
+  app.add_option("--auto-size", config.auto_size, "samples for the --model auto table")
+      ->capture_default_str();
 
   gonio::bench::FitOneConfig one;
   std::string loss = "log", solver = "auto";
@@ -76,5 +85,8 @@ int main(int argc, char** argv) {
   }
   if (config.quick && app.count("--sizes") == 0) config.sizes = {1000, 3000};
   if (config.quick && app.count("--held-out") == 0) config.held_out = 5000;
+  if (config.quick && app.count("--auto-size") == 0) config.auto_size = 3000;
+  if (config.quick && app.count("--auto-materials") == 0) config.auto_materials.resize(1);
+  if (config.auto_materials == std::vector<std::string>{"none"}) config.auto_materials.clear();
   return gonio::bench::run(config);
 }
