@@ -66,8 +66,8 @@ std::vector<Material> main_materials(bool quick) {
       // A Schlick and a dielectric Fresnel term: F rises over the grazing half of the data.
       {"plastic-ggx-schlick", "lambert+ggx_schlick", {0.3, 0.8, 0.12, 0.05}, 85.0, 0.01, 14},
       {"coating-ggx-dielectric", "lambert+ggx_dielectric", {0.2, 0.9, 0.08, 1.5}, 85.0, 0.01, 15},
-      // A conductor of index 1.5 + 2i (F0 = 0.41, so F's rise with angle carries n and k).
-      {"metal-ggx-conductor", "lambert+ggx_conductor", {0.02, 0.9, 0.15, 1.5, 2.0}, 85.0, 0.01, 16},
+      // An aluminium-like conductor, index 1.2 + 7i (F0 = 0.91: F rises over the grazing data).
+      {"metal-ggx-conductor", "lambert+ggx_conductor", {0.02, 0.9, 0.15, 1.2, 7.0}, 85.0, 0.01, 16},
       {"plastic-beckmann-schlick",
        "lambert+beckmann_schlick",
        {0.25, 0.7, 0.1, 0.1},
@@ -82,8 +82,8 @@ std::vector<Material> main_materials(bool quick) {
   return m;
 }
 
-// Near-mirror metals (GGX α 0.005 to 0.02, Beckmann 0.01), exponents of 10⁴, and data up to
-// θ = 89.5°.
+// Near-mirror metals (GGX α 0.005 to 0.02, Beckmann 0.01), exponents of 10⁴, data up to
+// θ = 89.5°, and a conductor whose Fresnel term varies strongly with angle.
 std::vector<Material> hard_materials(bool quick) {
   std::vector<Material> m = {
       {"metal ggx a=0.005", "lambert+ggx", {0.01, 0.9, 0.005}, 85.0, 0.01, 21},
@@ -96,6 +96,13 @@ std::vector<Material> hard_materials(bool quick) {
       {"blinn-phong n=1e4, to 89.5 deg", "lambert+blinn_phong", {0.05, 0.6, 1e4}, 89.5, 0.01, 28},
       {"rough ggx a=0.5, to 89.5 deg", "lambert+ggx", {0.1, 0.8, 0.5}, 89.5, 0.01, 29},
       {"beckmann a=0.3, to 89.5 deg", "lambert+beckmann", {0.3, 0.3, 0.3}, 89.5, 0.01, 30},
+      // A conductor of index 1.5 + 2i (F0 = 0.41), where F's rise with angle is large.
+      {"conductor ggx n=1.5+2i",
+       "lambert+ggx_conductor",
+       {0.02, 0.9, 0.15, 1.5, 2.0},
+       85.0,
+       0.01,
+       31},
   };
   if (quick) m.resize(2);
   return m;
@@ -117,9 +124,11 @@ std::string last_line(const std::string& path) {
 
 // Runs argv as a child process and waits; the wall time from spawn to exit and the CPU
 // time the child used (the machine is shared, so CPU time is the steadier figure). With
-// err_path the child's stderr goes to that file (gonio-fit's report, not the progress).
+// err_path the child's stderr goes to that file (gonio-fit's report, not the progress), with
+// out_path its stdout (not the tables).
 Result<ProcessTimes> run_process(const std::vector<std::string>& argv,
-                                 const std::string& err_path = "") {
+                                 const std::string& err_path = "",
+                                 const std::string& out_path = "") {
   std::vector<char*> args;
   for (const std::string& a : argv)
     args.push_back(const_cast<char*>(a.c_str()));
@@ -128,6 +137,9 @@ Result<ProcessTimes> run_process(const std::vector<std::string>& argv,
   posix_spawn_file_actions_init(&actions);
   if (!err_path.empty())
     posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
+  if (!out_path.empty())
+    posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                      0644);
   const auto t0 = Clock::now();
   pid_t pid = 0;
@@ -181,7 +193,8 @@ struct Outcome {
   double select_s = 0;    // gonio-fit --model auto: the whole selection, its final fit included
   std::string model;      // the model fitted (--model auto: the one it chose)
   double import_s = 0;    // scipy: importing numpy and scipy
-  double startup_s = 0;   // scipy: the interpreter before the script's first line
+  double startup_s = 0;   // scipy: the interpreter before the script's first line; gonio-fit:
+                          // its start-up alone (gonio_fit_startup)
   double iterations = 0;  // gonio: Ceres iterations of the winner; scipy: nfev
   std::string termination;
   std::vector<double> params;
@@ -284,15 +297,27 @@ void read_fit_result(const nlohmann::ordered_json& j, Outcome& o) {
   o.iterations = j.value("iterations", 0.0);
   o.termination = j.value("termination", "?");
   o.select_s = j.contains("selection") ? j["selection"].value("time_s", 0.0) : 0.0;
-  o.read_s = o.wall_s - (o.select_s > 0 ? o.select_s : o.fit_s);
+  o.read_s = o.wall_s - o.startup_s - (o.select_s > 0 ? o.select_s : o.fit_s);
+}
+
+// gonio-fit's start-up alone: `gonio-fit --help`, the best of 5 (the loader and the static
+// initialisers of the libraries it links; no sample is read).
+double gonio_fit_startup(const FitBenchConfig& c) {
+  double best = HUGE_VAL;
+  for (int k = 0; k < 5; ++k)
+    if (auto t = run_process({c.gonio_fit, "--help"}, "/dev/null", "/dev/null"))
+      best = std::min(best, t->wall_s);
+  return best;
 }
 
 // The product as a lab runs it, `gonio-fit FILE.csv --model NAME -o OUT.json` (NAME may be
 // auto), timed from spawn to exit; the held-out error of the model in the result.
 Outcome run_gonio_fit(const FitBenchConfig& c, const std::string& csv,
-                      const std::string& model_name, const SampleSetPair& samples) {
+                      const std::string& model_name, const SampleSetPair& samples,
+                      double startup_s) {
   Outcome o;
   o.setting = "gonio-fit --model " + model_name;
+  o.startup_s = startup_s;
   const std::string json = csv + ".json", log = csv + ".log";
   auto wall = run_process({c.gonio_fit, csv, "--model", model_name, "-o", json}, log);
   std::filesystem::remove(log);
@@ -428,6 +453,7 @@ struct MainTable {
   std::vector<CsvRow> csv;
   std::vector<AutoRow> autos;
   std::vector<std::string> checks, floors;
+  double gonio_fit_startup_s = 0;
   int failures = 0;
 };
 
@@ -472,7 +498,7 @@ Result<void> csv_row(const FitBenchConfig& c, const std::string& csv_path, const
                      const Material& m, std::size_t n, const SampleSetPair& samples,
                      MainTable& out) {
   GONIO_TRY(write_sample_csv(csv_path, samples.fit));
-  CsvRow row{m, n, run_gonio_fit(c, csv_path, m.model, samples), {}};
+  CsvRow row{m, n, run_gonio_fit(c, csv_path, m.model, samples, out.gonio_fit_startup_s), {}};
   out.failures += failures(row.gonio);
   if (c.scipy) {
     row.scipy = run_scipy(c, csv_path, model, samples, true);
@@ -511,6 +537,7 @@ Result<MainTable> main_section(const FitBenchConfig& c, const std::string& data_
   r.line("");
   if (c.binary) main_table_header(r);
   const std::string csv_path = data_path + ".csv";
+  if (c.csv) out.gonio_fit_startup_s = gonio_fit_startup(c);
   // --quick with --materials: the chosen materials at the quick sizes, not only the first.
   for (const Material& m : main_materials(c.quick && c.materials.empty())) {
     if (!selected(c, m)) continue;
@@ -559,11 +586,13 @@ void csv_section(const MainTable& t, Report& r) {
   r.line("");
   r.line("## Whole process on a CSV sample file: gonio-fit against the scipy script");
   r.line("");
-  r.line(
-      "gonio: `gonio-fit FILE.csv --model NAME -o OUT.json`, fit s = the result's time_s, read = "
-      "wall - fit (the read, start-up and writing the result); scipy: the script reading the "
-      "CSV with numpy.loadtxt (read s, the angles to vectors included), fit s = start + "
-      "least_squares. Goal: scipy wall / gonio wall >= 5 at gonio error / scipy error <= 1.01.");
+  r.line(fmt::format(
+      "gonio: `gonio-fit FILE.csv --model NAME -o OUT.json`, fit s = the result's time_s, read "
+      "s = wall - fit - start-up (the read and writing the result), with gonio-fit's start-up "
+      "alone (`gonio-fit --help`, best of 5) {:.3f} s; scipy: the script reading the CSV with "
+      "numpy.loadtxt (read s, the angles to vectors included), fit s = start + least_squares. "
+      "Goal: scipy wall / gonio wall >= 5 at gonio error / scipy error <= 1.01.",
+      t.gonio_fit_startup_s));
   r.line("");
   r.line(
       "| material | model | n | gonio wall s | gonio CPU s | gonio fit s | gonio read s | gonio "
@@ -596,8 +625,8 @@ Result<void> auto_section(const FitBenchConfig& c, const std::string& data_path,
     std::fprintf(stderr, "auto: %s, n = %zu ...\n", m.label.c_str(), c.auto_size);
     const SampleSetPair samples = make_samples(*model, m, c.auto_size, c.held_out);
     GONIO_TRY(write_sample_csv(csv_path, samples.fit));
-    AutoRow row{m, c.auto_size, run_gonio_fit(c, csv_path, "auto", samples),
-                run_gonio_fit(c, csv_path, m.model, samples)};
+    AutoRow row{m, c.auto_size, run_gonio_fit(c, csv_path, "auto", samples, 0),
+                run_gonio_fit(c, csv_path, m.model, samples, 0)};
     t.failures += failures(row.chosen) + failures(row.named);
     const Outcome &a = row.chosen, &n = row.named;
     if (!a.ran || !n.ran)
