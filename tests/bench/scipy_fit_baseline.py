@@ -42,10 +42,12 @@ written here from the papers, in the textbook form with angles (not gonio's code
   Schlick          F = f0 + (1 - f0) (1 - c_d)^5                         Schlick 1994
   dielectric       F = (g - c)^2 / (2 (g + c)^2) * (1 + (c (g + c) - 1)^2 / (c (g - c) + 1)^2),
                    g = sqrt(eta^2 - 1 + c^2), c = c_d                    Walter et al. 2007, eq. 22
-  conductor        the Fresnel equations with the complex index eta = n + ik, in numpy's complex
-                   arithmetic (Born and Wolf, sec. 1.5.2 and 13.2): cos th_t = sqrt(1 - sin^2 th / eta^2),
+  conductor        the Fresnel equations (Born and Wolf, Principles of Optics, sec. 1.5.2) with
+                   the complex index eta = n + ik of their chapter on metals, in numpy's complex
+                   arithmetic: cos th_t = sqrt(1 - sin^2 th / eta^2),
                    r_s = (cos th - eta cos th_t) / (cos th + eta cos th_t),
-                   r_p = (eta cos th - cos th_t) / (eta cos th + cos th_t), F = (|r_s|^2 + |r_p|^2) / 2
+                   r_p = (eta cos th - cos th_t) / (eta cos th + cos th_t),
+                   F = (|r_s|^2 + |r_p|^2) / 2, th = th_d
 The parameter vector is gonio's order: rho, ks, alpha (or n, or alpha_x, alpha_y, angle_deg),
 then f0, eta, or n and k of the conductor.
 
