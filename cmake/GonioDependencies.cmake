@@ -17,6 +17,8 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.37)
 # The daemon's HTTP server and gonioctl's client (header plus library, Debian's libcpp-httplib-dev).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 find_package(pugixml REQUIRED)
+# PNG files (common/src/png.cc).
+find_package(ZLIB REQUIRED)
 
 # OpenCV from Debian's split packages, which ship neither OpenCVConfig.cmake nor opencv4.pc
 # (both come with the libopencv-dev meta package): one imported target per module,

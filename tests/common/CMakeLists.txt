@@ -1,3 +1,6 @@
 gonio_add_test(common_toml_reader_test SOURCES toml_reader_test.cc LABEL unit DEPS gonio::common)
 gonio_add_test(common_sha256_test SOURCES sha256_test.cc LABEL unit DEPS gonio::common)
 gonio_add_test(common_logfmt_test SOURCES logfmt_test.cc LABEL unit DEPS gonio::common)
+# PNG encoding, decoded by OpenCV's imgcodecs (libpng) as the independent reader.
+gonio_add_test(common_png_test SOURCES png_test.cc LABEL unit
+               DEPS gonio::common OpenCV::imgcodecs ZLIB::ZLIB)
