@@ -18,4 +18,4 @@ gonio_add_library(engine
     src/worker.cc
   PUBLIC_DEPS gonio::common gonio::kinematics gonio::plan gonio::store gonio::calibration gonio::acquisition
               gonio::instrument nlohmann_json::nlohmann_json
-  PRIVATE_DEPS spdlog::spdlog fmt::fmt OpenCV::core OpenCV::imgcodecs Threads::Threads)
+  PRIVATE_DEPS spdlog::spdlog fmt::fmt Threads::Threads)

@@ -12,6 +12,6 @@ gonio_add_library(store
     src/store_queries.cc
     src/store_targets.cc
   PUBLIC_DEPS gonio::common gonio::kinematics gonio::brdf
-  PRIVATE_DEPS PkgConfig::SQLITE3 OpenCV::core OpenCV::imgcodecs nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::SQLITE3 nlohmann_json::nlohmann_json
                spdlog::spdlog)
 target_compile_definitions(gonio_store PRIVATE GONIO_VERSION="${PROJECT_VERSION}")

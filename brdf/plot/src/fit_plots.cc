@@ -1,19 +1,38 @@
 #include "gonio/plot/fit_plots.h"
 
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
+
+#include "gonio/common/png.h"
 
 namespace gonio::plot {
 
 Result<void> write_png(const cv::Mat& image, const std::string& path) {
   if (image.empty() || image.depth() != CV_8U)
     return make_error(ErrorCode::kInvalidArgument, "{}: not an 8-bit image", path);
-  try {
-    if (!cv::imwrite(path, image))
-      return make_error(ErrorCode::kIo, "{}: cannot write the PNG file", path);
-  } catch (const cv::Exception& e) {
-    return make_error(ErrorCode::kIo, "{}: cannot write the PNG file: {}", path, e.what());
-  }
+  const int channels = image.channels();
+  if (channels != 1 && channels != 3 && channels != 4)
+    return make_error(ErrorCode::kInvalidArgument, "{}: {} channels (grey, BGR or BGRA)", path,
+                      channels);
+  // PNG's channel order is RGB(A), OpenCV's BGR(A).
+  cv::Mat rgb;
+  if (channels == 1)
+    rgb = image;
+  else
+    cv::cvtColor(image, rgb, channels == 3 ? cv::COLOR_BGR2RGB : cv::COLOR_BGRA2RGBA);
+  PngImage png;
+  png.width = rgb.cols;
+  png.height = rgb.rows;
+  png.channels = channels;
+  png.row = [&](int y) { return static_cast<const void*>(rgb.ptr<std::uint8_t>(y)); };
+  auto bytes = encode_png(png);
+  if (!bytes) return make_error(std::move(bytes.error()).with_context(path));
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes->data()),
+            static_cast<std::streamsize>(bytes->size()));
+  out.close();
+  if (!out) return make_error(ErrorCode::kIo, "{}: cannot write the PNG file", path);
   return {};
 }
 

@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "engine_impl.h"
 #include "gonio/acquisition/procedure.h"
+#include "gonio/common/png.h"
 #include "gonio/store/records.h"
 
 namespace gonio::engine {
@@ -84,12 +83,19 @@ Result<CaptureResult> RunEngine::Impl::job_capture(const CaptureRequest& request
     out.mean_dn = sum / double(f.pixels.size());
   }
   // The frame as a 16-bit grey PNG, values as the camera gave them.
-  const cv::Mat image(out.height, out.width, CV_16UC1, const_cast<std::uint16_t*>(f.pixels.data()));
-  std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", image, png))
-    return make_error(ErrorCode::kInternal, "capture: encoding the {} × {} frame as PNG failed",
-                      out.width, out.height);
-  out.png.assign(png.begin(), png.end());
+  PngImage image;
+  image.width = out.width;
+  image.height = out.height;
+  image.bit_depth = 16;
+  image.row = [&](int y) {
+    return static_cast<const void*>(f.pixels.data() + static_cast<std::size_t>(y) *
+                                                          static_cast<std::size_t>(out.width));
+  };
+  auto png = encode_png(image);
+  if (!png)
+    return make_error(ErrorCode::kInternal, "capture: encoding the {} × {} frame as PNG failed: {}",
+                      out.width, out.height, png.error().message);
+  out.png.assign(png->begin(), png->end());
   log(spdlog::level::info,
       LogLine("captured")
           .add("exposure_us", out.exposure_us)

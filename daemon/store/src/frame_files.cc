@@ -10,9 +10,8 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
+#include "gonio/common/png.h"
 #include "gonio/common/sha256.h"
 
 namespace gonio::store::files {
@@ -40,31 +39,7 @@ class Fd {
   int fd_;
 };
 
-std::array<std::uint32_t, 256> make_crc_table() {
-  std::array<std::uint32_t, 256> t{};
-  for (std::uint32_t n = 0; n < 256; ++n) {
-    std::uint32_t c = n;
-    for (int k = 0; k < 8; ++k)
-      c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[n] = c;
-  }
-  return t;
-}
-
-void put_be32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int s = 24; s >= 0; s -= 8)
-    out.push_back(static_cast<std::uint8_t>(v >> s));
-}
-
 }  // namespace
-
-std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc) {
-  static const std::array<std::uint32_t, 256> table = make_crc_table();
-  crc = ~crc;
-  for (const std::uint8_t b : data)
-    crc = table[(crc ^ b) & 0xff] ^ (crc >> 8);
-  return ~crc;
-}
 
 Result<Roi> checked_crop(const FrameInput& frame) {
   const Roi& im = frame.image_roi;
@@ -90,29 +65,25 @@ Result<Roi> checked_crop(const FrameInput& frame) {
 Result<std::vector<std::uint8_t>> encode_png16(const FrameInput& frame, const Roi& crop,
                                                std::string_view description) {
   const Roi& im = frame.image_roi;
-  // OpenCV does not write through a const Mat; the data is only read.
-  cv::Mat whole(im.height, im.width, CV_16UC1, const_cast<std::uint16_t*>(frame.pixels.data()));
-  const cv::Mat part = whole(cv::Rect(crop.x - im.x, crop.y - im.y, crop.width, crop.height));
-  std::vector<std::uint8_t> png;
-  // Level 1: noisy 16-bit data barely compresses further, and the commit waits for it.
-  if (!cv::imencode(".png", part, png, {cv::IMWRITE_PNG_COMPRESSION, 1}) || png.size() < 33)
-    return make_error(ErrorCode::kInternal, "exposure {}: PNG encoding of {}x{} failed",
-                      frame.exposure_index, crop.width, crop.height);
-  // tEXt chunk: length, "tEXt", keyword NUL text, CRC over type and data (PNG spec §11.3.4.3).
-  std::vector<std::uint8_t> chunk;
-  const std::string keyword = "gonio";
-  put_be32(chunk, static_cast<std::uint32_t>(keyword.size() + 1 + description.size()));
-  for (char ch : std::string_view("tEXt"))
-    chunk.push_back(static_cast<std::uint8_t>(ch));
-  for (char ch : keyword)
-    chunk.push_back(static_cast<std::uint8_t>(ch));
-  chunk.push_back(0);
-  for (char ch : description)
-    chunk.push_back(static_cast<std::uint8_t>(ch));
-  put_be32(chunk, crc32(std::span(chunk).subspan(4)));
-  // After the 8-byte signature and the 25-byte IHDR chunk.
-  png.insert(png.begin() + 33, chunk.begin(), chunk.end());
-  return png;
+  const std::uint16_t* base =
+      frame.pixels.data() +
+      static_cast<std::size_t>(crop.y - im.y) * static_cast<std::size_t>(im.width) +
+      static_cast<std::size_t>(crop.x - im.x);
+  PngImage png;
+  png.width = crop.width;
+  png.height = crop.height;
+  png.bit_depth = 16;
+  png.row = [&](int y) {
+    return static_cast<const void*>(base + static_cast<std::size_t>(y) *
+                                               static_cast<std::size_t>(im.width));
+  };
+  // Level 1: noisy 16-bit data barely compresses further, and the commit waits for it. The
+  // description goes into a tEXt chunk keyed "gonio" (PNG spec §11.3.4.3).
+  auto bytes = encode_png(png, PngOptions{1, "gonio", std::string(description)});
+  if (!bytes)
+    return make_error(ErrorCode::kInternal, "exposure {}: PNG encoding of {}x{} failed: {}",
+                      frame.exposure_index, crop.width, crop.height, bytes.error().message);
+  return std::move(*bytes);
 }
 
 Result<void> write_durably(const std::string& dir, const std::string& name,

@@ -30,9 +30,6 @@ Result<Roi> checked_crop(const FrameInput& frame);
 Result<std::vector<std::uint8_t>> encode_png16(const FrameInput& frame, const Roi& crop,
                                                std::string_view description);
 
-// CRC-32 as PNG uses it (ISO 3309 / ITU-T V.42, polynomial 0xEDB88320 reflected).
-std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc = 0);
-
 // Writes `bytes` to dir/.tmp-name, fsyncs it and renames it to dir/name.
 Result<void> write_durably(const std::string& dir, const std::string& name,
                            std::span<const std::uint8_t> bytes);
