@@ -350,7 +350,10 @@ TEST_F(AxisMotionUnit, BacklashTakeOutApproachesFromItsSide) {
   const MoveState st = testing::step_move(
       *axis, [&](MoveState) { lowest = std::min(lowest, fake_->true_position_deg()); });
   ASSERT_EQ(st, MoveState::kDone) << axis->last_error().message;
-  EXPECT_NEAR(lowest, 4.0, 1e-6);  // sampled: the next leg may have begun
+  // Sampled at the polls, so the lowest seen may be just after the turn at 4° (the next leg
+  // had begun under a slow build): never below the take-out point, and well below the target.
+  EXPECT_GE(lowest, 4.0 - 1e-9);
+  EXPECT_LT(lowest, 4.5);
   EXPECT_DOUBLE_EQ(fake_->true_position_deg(), 5.0);
   // A positive move longer than the take-out goes straight.
   ASSERT_TRUE(axis->move_to(20));
