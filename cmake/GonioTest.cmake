@@ -8,6 +8,7 @@
 # budget in scripts/test.sh, so the suite stays far inside CI's 90 minutes as it grows.
 set(GONIO_TEST_TIMEOUT_unit 120)
 set(GONIO_TEST_TIMEOUT_sim 300)
+set(GONIO_TEST_TIMEOUT_selection 300)
 set(GONIO_TEST_TIMEOUT_slow 600)
 
 function(gonio_add_test name)
