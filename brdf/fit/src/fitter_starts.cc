@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "cross_validation.h"
 #include "gonio/brdf/parameter.h"
 
 namespace gonio::brdf::internal {
@@ -188,21 +189,7 @@ std::vector<std::vector<double>> generate_starts(const Model& model, const std::
 // A fixed pseudo-random subset of `m` samples in their original order (selection sampling,
 // so that no ordering of the data, such as a sweep's, aliases with a stride).
 FitData subsample(const FitData& d, std::size_t m) {
-  // Knuth's algorithm S (TAOCP vol. 2, 3.4.2): sample i is taken with probability
-  // (still needed) / (still left).
-  std::mt19937_64 rng(0x5eed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  FitData s;
-  for (std::size_t i = 0, taken = 0; i < d.size() && taken < m; ++i) {
-    if (u(rng) * static_cast<double>(d.size() - i) >= static_cast<double>(m - taken)) continue;
-    ++taken;
-    s.wi.push_back(d.wi[i]);
-    s.wo.push_back(d.wo[i]);
-    s.f.push_back(d.f[i]);
-    if (!d.sigma.empty()) s.sigma.push_back(d.sigma[i]);
-    if (!d.weight.empty()) s.weight.push_back(d.weight[i]);
-  }
-  return s;
+  return take(d, subset_indices(d.size(), m, 0x5eed));
 }
 
 }  // namespace gonio::brdf::internal
