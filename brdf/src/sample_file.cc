@@ -19,6 +19,7 @@
 #include <optional>
 #include <system_error>
 #include <thread>
+#include <utility>
 
 #include "gonio/common/text.h"
 
@@ -325,10 +326,13 @@ void add_bad_row(RowsRead* out, std::size_t line_no, const RowContext& cx, Descr
     out->bad_listed.push_back({line_no, describe()});
 }
 
-void add_row(Sample s, std::size_t line_no, std::vector<std::string> extras, RowsRead* out) {
+// A file without extra columns keeps no per-row list of them (24 bytes a row, and a third of
+// the reader's first-touch page faults on a large file, for nothing).
+void add_row(Sample s, std::size_t line_no, std::vector<std::string> extras, const RowContext& cx,
+             RowsRead* out) {
   s.line = line_no;
   out->samples.push_back(std::move(s));
-  out->extras.push_back(std::move(extras));
+  if (!cx.plan.extras.empty()) out->extras.push_back(std::move(extras));
 }
 
 // A row the fast path did not take: quoted fields or a problem, read and described as a
@@ -360,7 +364,7 @@ void read_row_in_full(std::string_view line, std::size_t line_no, const RowConte
   std::vector<std::string> extras;
   for (std::size_t e : cx.plan.extras)
     extras.push_back((*fields)[e]);
-  add_row(std::move(s), line_no, std::move(extras), out);
+  add_row(std::move(s), line_no, std::move(extras), cx, out);
 }
 
 // One line after the header: blank, a comment, or a data row (by the fast path when it can).
@@ -378,7 +382,7 @@ void read_data_line(std::string_view line, std::size_t line_no, const RowContext
     extras.reserve(cx.plan.extras.size());
     for (std::size_t e : cx.plan.extras)
       extras.emplace_back((*scratch)[e]);
-    add_row(std::move(s), line_no, std::move(extras), out);
+    add_row(std::move(s), line_no, std::move(extras), cx, out);
     return;
   }
   read_row_in_full(line, line_no, cx, out);
@@ -410,9 +414,11 @@ std::size_t expected_rows(std::string_view data, std::size_t bytes, std::size_t 
 void read_rows(std::string_view text, std::size_t first_line, std::size_t reserve,
                const RowContext& cx, RowsRead* out) {
   out->samples.reserve(reserve);
-  out->extras.reserve(reserve);
   prefer_huge_pages(out->samples.data(), reserve * sizeof(Sample));
-  prefer_huge_pages(out->extras.data(), reserve * sizeof(out->extras[0]));
+  if (!cx.plan.extras.empty()) {
+    out->extras.reserve(reserve);
+    prefer_huge_pages(out->extras.data(), reserve * sizeof(out->extras[0]));
+  }
   std::vector<std::string_view> scratch;
   std::size_t pos = 0;
   while (pos < text.size() && !out->fatal) {
@@ -543,15 +549,11 @@ Result<Preamble> read_preamble(std::string_view text, const SampleReadOptions& o
                     "{}: no header row (theta_i,phi_i,theta_o,phi_o[,brdf,...])", set->origin);
 }
 
-// A file's bytes, read with one read(2) when its size is known: through a stream, the copies
-// cost as much as the parsing.
-Result<std::string> read_whole_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return make_error(ErrorCode::kIo, "{}: cannot open: {}", path, std::strerror(errno));
-  struct stat st {};
-  const bool sized = ::fstat(fd, &st) == 0 && st.st_size > 0;
+// A file's bytes, read with read(2) into one buffer: for what cannot be mapped (a pipe, a
+// terminal, /dev/stdin). Through a stream, the copies cost as much as the parsing.
+Result<std::string> read_whole_file(int fd, const std::string& path, std::size_t size_hint) {
   // One byte more than the size, so that the read that finds the end is the second one.
-  const std::size_t capacity = sized ? static_cast<std::size_t>(st.st_size) + 1 : 64 * 1024;
+  const std::size_t capacity = size_hint > 0 ? size_hint + 1 : 64 * 1024;
   std::string text;
   text.reserve(capacity);
   prefer_huge_pages(text.data(), capacity);
@@ -561,18 +563,63 @@ Result<std::string> read_whole_file(const std::string& path) {
     if (size == text.size()) text.resize(2 * text.size());
     const ssize_t n = ::read(fd, text.data() + size, text.size() - size);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int e = errno;
-      ::close(fd);
-      return make_error(ErrorCode::kIo, "{}: read error: {}", path, std::strerror(e));
-    }
+    if (n < 0) return make_error(ErrorCode::kIo, "{}: read error: {}", path, std::strerror(errno));
     if (n == 0) break;
     size += static_cast<std::size_t>(n);
   }
-  ::close(fd);
   text.resize(size);
   return text;
 }
+
+// A sample file's text. A regular file is mapped, its pages taken straight from the page
+// cache: a copy into fresh memory had the kernel zero 170 MB (for 1.46 million rows) first,
+// which took as long as the parsing. Anything else is read into a buffer. The mapping is
+// private and read-only; the text is only ever read while the mapping lives.
+class FileText {
+ public:
+  FileText() = default;
+  FileText(const FileText&) = delete;
+  FileText& operator=(const FileText&) = delete;
+  FileText(FileText&& o) noexcept
+      : map_(std::exchange(o.map_, nullptr)), size_(o.size_), copy_(std::move(o.copy_)) {}
+  FileText& operator=(FileText&&) = delete;
+  ~FileText() {
+    if (map_ != nullptr) ::munmap(map_, size_);
+  }
+
+  static Result<FileText> open(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+      return make_error(ErrorCode::kIo, "{}: cannot open: {}", path, std::strerror(errno));
+    FileText t;
+    struct stat st {};
+    const bool sized = ::fstat(fd, &st) == 0 && st.st_size > 0;
+    if (sized && S_ISREG(st.st_mode)) {
+      t.size_ = static_cast<std::size_t>(st.st_size);
+      void* m = ::mmap(nullptr, t.size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (m != MAP_FAILED) t.map_ = m;
+    }
+    if (t.map_ == nullptr) {
+      auto text = read_whole_file(fd, path, sized ? static_cast<std::size_t>(st.st_size) : 0);
+      if (!text) {
+        ::close(fd);
+        return tl::unexpected(text.error());
+      }
+      t.copy_ = std::move(*text);
+    }
+    ::close(fd);
+    return t;
+  }
+
+  std::string_view view() const {
+    return map_ != nullptr ? std::string_view(static_cast<const char*>(map_), size_) : copy_;
+  }
+
+ private:
+  void* map_ = nullptr;
+  std::size_t size_ = 0;
+  std::string copy_;
+};
 
 }  // namespace
 
@@ -590,9 +637,9 @@ Result<SampleSet> parse_samples(std::string_view text, std::string origin,
 }
 
 Result<SampleSet> read_sample_file(const std::string& path, const SampleReadOptions& options) {
-  auto text = read_whole_file(path);
+  auto text = FileText::open(path);
   if (!text) return tl::unexpected(text.error());
-  return parse_samples(*text, path, options);
+  return parse_samples(text->view(), path, options);
 }
 
 std::string format_samples(const SampleSet& set) {

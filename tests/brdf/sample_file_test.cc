@@ -5,9 +5,13 @@
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <thread>
 
 #include "test_env.h"
 
@@ -400,6 +404,40 @@ TEST(SampleFile, LargeFileReadInParallelAsInSerial) {
   auto empty = read_sample_file(dir.file("empty.csv"));
   ASSERT_FALSE(empty);
   EXPECT_THAT(empty.error().message, HasSubstr("empty.csv: no header row"));
+}
+
+// A regular file is mapped; anything else (here a FIFO, as a pipe into gonio-fit would be) is
+// read into a buffer: the same rows either way. A file without extra columns keeps no
+// per-row list of them.
+TEST(SampleFile, PipeReadsAsAFileAndNoExtraColumnsKeepNoList) {
+  SampleSet set;
+  set.has_brdf = true;
+  for (int i = 0; i < 5000; ++i) {
+    Sample s;
+    s.theta_i_deg = std::fmod(0.0123456789 * i, 90);
+    s.theta_o_deg = std::fmod(0.0987654321 * i, 90);
+    s.phi_o_deg = std::fmod(9.87654321 * i, 360) - 180;
+    s.brdf = std::exp(-1e-4 * i) / M_PI;
+    set.samples.push_back(s);
+  }
+  testing::TempDir dir;
+  const std::string path = dir.file("plain.csv");
+  ASSERT_TRUE(write_sample_file(path, set));
+  auto mapped = read_sample_file(path);
+  ASSERT_TRUE(mapped) << mapped.error().message;
+  ASSERT_EQ(mapped->size(), set.size());
+  EXPECT_TRUE(mapped->extra_columns.empty());
+  EXPECT_TRUE(mapped->extra_values.empty());
+  const std::string fifo = dir.file("pipe.csv");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  const std::string text = testing::read_file(path);
+  std::jthread writer([&] { testing::write_file(fifo, text); });
+  auto piped = read_sample_file(fifo);
+  writer.join();
+  ASSERT_TRUE(piped) << piped.error().message;
+  expect_same_sets(*mapped, *piped, "a FIFO");
+  for (std::size_t i = 0; i < set.size(); ++i)
+    EXPECT_EQ(piped->samples[i].brdf, set.samples[i].brdf) << i;
 }
 
 TEST(SampleFile, MissingFileIsNamed) {

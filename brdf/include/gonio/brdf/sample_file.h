@@ -44,7 +44,8 @@ struct SampleSet {
   bool has_channel = false;
   // Columns the format does not know, kept in file order with their values per sample.
   std::vector<std::string> extra_columns;
-  std::vector<std::vector<std::string>> extra_values;  // [sample][extra column]
+  // [sample][extra column]; empty when there are no extra columns.
+  std::vector<std::vector<std::string>> extra_values;
 
   std::size_t size() const { return samples.size(); }
 };
