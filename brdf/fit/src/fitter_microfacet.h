@@ -68,6 +68,22 @@ struct MicrofacetTerms {
   double wox, woy;    // (fitter_microfacet_aniso.h)
 };
 
+// cos φ and sin φ of an anisotropic lobe's angle φ (degrees). Every sample of an evaluation
+// has the same φ, so each thread keeps the last one: a sin and a cos per sample were a seventh
+// of the time of an anisotropic fit on 10⁴ samples.
+inline void lobe_angle_cos_sin(double angle_deg, double* c, double* s) {
+  struct Last {
+    double deg = 0, c = 1, s = 0;
+  };
+  static thread_local Last last;
+  if (angle_deg != last.deg) {
+    const double angle = angle_deg * kDegToRad;
+    last = {angle_deg, std::cos(angle), std::sin(angle)};
+  }
+  *c = last.c;
+  *s = last.s;
+}
+
 enum class MicrofacetDistribution { kGgx, kBeckmann };
 enum class FresnelTerm { kNone, kSchlick, kDielectric, kConductor };
 

@@ -40,8 +40,8 @@ struct LobeFrame {
 };
 
 inline LobeFrame lobe_frame(double angle_deg, const MicrofacetTerms& t) {
-  const double angle = angle_deg * kDegToRad;
-  const double ca = std::cos(angle), sa = std::sin(angle);
+  double ca = 1, sa = 0;
+  lobe_angle_cos_sin(angle_deg, &ca, &sa);
   LobeFrame f;
   f.ix = ca * t.wix + sa * t.wiy;
   f.iy = ca * t.wiy - sa * t.wix;

@@ -46,8 +46,8 @@ struct WardLobe {
     double e = 0, inv_area = 0, lx = 0, ly = 0;
     if (hz2 > 1e-150) {
       if constexpr (kAnisotropic) {
-        const double angle = q[3] * kDegToRad;
-        const double ca = std::cos(angle), sa = std::sin(angle);
+        double ca = 1, sa = 0;
+        lobe_angle_cos_sin(q[3], &ca, &sa);
         lx = ca * hx + sa * hy;
         ly = ca * hy - sa * hx;
         e = (square(lx / q[1]) + square(ly / q[2])) / hz2;
