@@ -28,6 +28,7 @@
 // approximations are noted in the file and on stderr). --plot DIR writes DIR/slices.png and
 // DIR/spheres.png (plot/fit_plots.h); with --from it needs the samples, from SAMPLES.csv or
 // the result's "samples". A refused export exits 1 after the result JSON is written.
+#include <fmt/format.h>
 #include <glog/logging.h>
 
 #include <CLI/CLI.hpp>
@@ -38,6 +39,8 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gonio/brdf/factory.h"
 #include "gonio/brdf/fit_result.h"
@@ -206,6 +209,7 @@ struct Cli {
   ExportRequest req;
   std::string from;
   std::string store_path, store_run;
+  std::string outliers;  // --outliers FILE
 };
 
 void add_options(CLI::App& app, Cli& cli) {
@@ -237,6 +241,9 @@ void add_options(CLI::App& app, Cli& cli) {
   app.add_option("--export-pbrt", cli.req.pbrt, "write the fit as pbrt-v4 material lines");
   app.add_option("--plot", cli.req.plot_dir, "write slices.png and spheres.png into this folder");
   app.add_option("--from", cli.from, "export or plot this result JSON instead of fitting");
+  app.add_option("--outliers", cli.outliers,
+                 "with --model auto: write the samples its robust fit down-weighted here, as a "
+                 "sample file with their index, line and weight");
   app.add_option("--store", cli.store_path, "read the samples of a run from this goniod store");
   app.add_option("--run", cli.store_run, "the run of --store: its id or uuid");
 }
@@ -288,6 +295,11 @@ int export_from_result(const Cli& cli) {
 // The options of a fit: a model, a known report, loss and robust loss, valid FitOptions.
 int complete_fit_options(Cli& cli) {
   if (cli.model_name.empty()) return fail("--model NAME|auto is needed to fit", 2);
+  if (!cli.outliers.empty() && cli.model_name != "auto")
+    return fail("--outliers " + cli.outliers +
+                    ": only with --model auto (its robust fit says "
+                    "which samples it down-weighted)",
+                2);
   if (cli.report != "brief" && cli.report != "full") return fail("--report: brief or full", 2);
   auto l = brdf::parse_fit_loss(cli.loss);
   if (!l) return fail(l.error().message, 2);
@@ -304,6 +316,7 @@ struct Fitted {
   ordered_json json;
   std::string model;
   std::vector<double> params;
+  brdf::Outliers outliers;  // of --model auto
 };
 
 // The fit of --model (the model chosen with auto), its report on stderr.
@@ -320,6 +333,7 @@ int fit_model(const Cli& cli, const brdf::FitData& data, Fitted* out) {
     std::fputs(sel->reason.c_str(), stderr);
     out->model = sel->fit.model;
     out->params = sel->fit.params;
+    out->outliers = std::move(sel->outliers);
     return 0;
   }
   auto model = brdf::make_model(cli.model_name);
@@ -330,6 +344,37 @@ int fit_model(const Cli& cli, const brdf::FitData& data, Fitted* out) {
   out->model = s->model;
   out->params = s->params;
   std::fputs(full ? s->full_report().c_str() : s->brief_report().c_str(), stderr);
+  return 0;
+}
+
+// --outliers FILE: the samples that the chosen fit down-weighted below half weight, as a
+// sample file (docs/reference.md §5.1): their rows as read, their extra columns, and three
+// more: index (in the data, as the result's "index"), line (in the sample file; the row of a
+// store's run) and robust_weight. No rows when the chosen fit is not robust.
+int write_outliers(const std::string& path, const brdf::SampleSet& all, const brdf::Outliers& o) {
+  brdf::SampleSet out;
+  out.origin = path;
+  out.has_brdf = all.has_brdf;
+  out.has_sigma = all.has_sigma;
+  out.has_weight = all.has_weight;
+  out.has_channel = all.has_channel;
+  out.extra_columns = all.extra_columns;
+  for (const char* c : {"index", "line", "robust_weight"})
+    out.extra_columns.emplace_back(c);
+  for (std::size_t k = 0; k < o.down_weighted.size(); ++k) {
+    const std::size_t i = o.down_weighted[k];
+    if (i >= all.samples.size()) return fail(fmt::format("--outliers: no sample {}", i));
+    out.samples.push_back(all.samples[i]);
+    std::vector<std::string> extras =
+        i < all.extra_values.size() ? all.extra_values[i] : std::vector<std::string>{};
+    extras.push_back(std::to_string(i));
+    extras.push_back(std::to_string(all.samples[i].line));
+    extras.push_back(fmt::format("{:.6g}", o.weights[k]));
+    out.extra_values.push_back(std::move(extras));
+  }
+  if (auto w = brdf::write_sample_file(path, out); !w) return fail(w.error().message);
+  std::fprintf(stderr, "gonio-fit: %s: %zu down-weighted samples%s\n", path.c_str(),
+               out.samples.size(), o.robust ? "" : " (the chosen fit is not robust)");
   return 0;
 }
 
@@ -362,6 +407,8 @@ int fit_samples(const Cli& cli) {
   else
     fitted.json["store"] = store_info;
   if (int code = write_result(cli, fitted.json)) return code;
+  if (!cli.outliers.empty())
+    if (int code = write_outliers(cli.outliers, *samples, fitted.outliers)) return code;
   if (cli.req.any()) {
     auto model = brdf::make_model(fitted.model);
     if (!model) return fail(model.error().message);

@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "gonio/brdf/sample_file.h"
 #include "gonio/store/store.h"
@@ -130,6 +132,47 @@ TEST_F(GonioFit, AutoKeepsTheSimplestSupportedModelAndSaysWhy) {
   EXPECT_TRUE(j["selection"]["runner_up"].is_object());
   EXPECT_GT(j["selection"]["fits"].get<int>(), 6);
   EXPECT_FALSE(j["selection"]["outliers"]["robust"].get<bool>());
+}
+
+// With 5 % of the rows made 6 × too high, auto fits robustly, and --outliers writes the rows
+// it down-weighted as a sample file: the rows as read (the extra column kept), their index,
+// line and weight; nearly all of them the rows made outliers.
+TEST_F(GonioFit, AutoWritesTheSamplesItDownWeighted) {
+  auto set = brdf::read_sample_file(dir_.file("samples.csv"));
+  ASSERT_TRUE(set) << set.error().message;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0, 0.01);
+  for (std::size_t i = 0; i < set->size(); ++i)
+    set->samples[i].brdf *= std::exp(noise(rng)) * (i % 20 == 7 ? 6.0 : 1.0);
+  ASSERT_TRUE(brdf::write_sample_file(dir_.file("dirty.csv"), *set));
+  const CommandResult r =
+      gonio_fit({dir_.file("dirty.csv"), "--model", "auto", "-o", dir_.file("fit.json"),
+                 "--outliers", dir_.file("outliers.csv"), "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(read_file(dir_.file("fit.json")))["selection"]["outliers"];
+  ASSERT_TRUE(j["robust"].get<bool>()) << j.dump(2);
+  auto out = brdf::read_sample_file(dir_.file("outliers.csv"));
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_EQ(out->extra_columns,
+            (std::vector<std::string>{"note", "index", "line", "robust_weight"}));
+  ASSERT_EQ(out->size(), j["down_weighted"].get<std::size_t>());
+  ASSERT_GE(out->size(), 70u);  // of the 75 made outliers
+  std::size_t gross = 0;
+  for (std::size_t k = 0; k < out->size(); ++k) {
+    const std::size_t i = std::stoul(out->extra_values[k][1]);
+    ASSERT_LT(i, set->size());
+    gross += i % 20 == 7;
+    EXPECT_EQ(out->extra_values[k][0], set->extra_values[i][0]) << k;
+    EXPECT_EQ(std::stoul(out->extra_values[k][2]), set->samples[i].line) << k;
+    EXPECT_LT(std::stod(out->extra_values[k][3]), 0.5) << k;
+    EXPECT_EQ(out->samples[k].brdf, set->samples[i].brdf) << k;
+  }
+  EXPECT_GE(gross, out->size() * 95 / 100);
+  const CommandResult fixed = gonio_fit(
+      {dir_.file("dirty.csv"), "--model", "lambert+ggx", "--outliers", dir_.file("o2.csv")});
+  EXPECT_EQ(fixed.exit_code, 2);
+  EXPECT_THAT(fixed.out, HasSubstr("--outliers"));
+  EXPECT_THAT(fixed.out, HasSubstr("only with --model auto"));
 }
 
 TEST_F(GonioFit, BadInputIsRefusedWithTheRows) {

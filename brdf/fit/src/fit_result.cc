@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <vector>
 
 namespace gonio::brdf {
 
@@ -62,6 +64,22 @@ ordered_json candidate_json(const Candidate& c) {
   return j;
 }
 
+// Which of the down-weighted samples are listed (positions in o.down_weighted): all, or the
+// kListedOutliers of the lowest weights, in index order.
+std::vector<std::size_t> listed_outliers(const Outliers& o) {
+  std::vector<std::size_t> k(o.down_weighted.size());
+  for (std::size_t i = 0; i < k.size(); ++i)
+    k[i] = i;
+  if (k.size() <= kListedOutliers) return k;
+  std::nth_element(k.begin(), k.begin() + static_cast<std::ptrdiff_t>(kListedOutliers), k.end(),
+                   [&](std::size_t a, std::size_t b) {
+                     return o.weights[a] < o.weights[b] || (o.weights[a] == o.weights[b] && a < b);
+                   });
+  k.resize(kListedOutliers);
+  std::sort(k.begin(), k.end());
+  return k;
+}
+
 // The down-weighted samples by index in the data, with their directions in degrees.
 ordered_json outliers_json(const Outliers& o, const FitData* data) {
   ordered_json j = {{"robust", o.robust},
@@ -73,7 +91,9 @@ ordered_json outliers_json(const Outliers& o, const FitData* data) {
   if (!o.robust) return j;
   ordered_json list = ordered_json::array();
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
-  for (std::size_t k = 0; k < o.down_weighted.size(); ++k) {
+  const std::vector<std::size_t> listed = listed_outliers(o);
+  j["listed"] = listed.size();
+  for (const std::size_t k : listed) {
     const std::size_t i = o.down_weighted[k];
     ordered_json e = {{"index", i}, {"weight", o.weights[k]}};
     if (data != nullptr && i < data->size()) {

@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <regex>
@@ -116,6 +117,42 @@ TEST_F(FitResult, AutoSelectionTooByteForByte) {
   j["samples"] = samples_;
   EXPECT_EQ(cli, j.dump(2) + "\n");
   EXPECT_EQ(j["selection"]["chosen"], j["model"]);
+}
+
+// A robust fit of many samples lists at most kListedOutliers of those it down-weighted, the
+// lowest weights, in index order, and counts them all.
+TEST_F(FitResult, OutlierListIsCutToTheLowestWeights) {
+  brdf::Selection sel;
+  sel.chosen = sel.fit.model = "lambert+ggx";
+  sel.outliers.robust = true;
+  const std::size_t n = 2 * brdf::kListedOutliers + 500;
+  for (std::size_t i = 0; i < n; ++i) {
+    sel.outliers.down_weighted.push_back(3 * i);
+    // Weights in a scrambled order, all below ½, none equal.
+    sel.outliers.weights.push_back(0.01 + 0.4 * static_cast<double>((i * 7919) % n) / n);
+  }
+  const ordered_json j = brdf::fit_result_json(sel, &data_)["selection"]["outliers"];
+  EXPECT_EQ(j["down_weighted"], n);
+  EXPECT_EQ(j["listed"], brdf::kListedOutliers);
+  const ordered_json& list = j["samples"];
+  ASSERT_EQ(list.size(), brdf::kListedOutliers);
+  std::vector<double> sorted = sel.outliers.weights;
+  std::sort(sorted.begin(), sorted.end());
+  const double cut = sorted[brdf::kListedOutliers - 1];
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    EXPECT_LE(list[k]["weight"].get<double>(), cut) << k;
+    if (k > 0) {
+      EXPECT_LT(list[k - 1]["index"].get<std::size_t>(), list[k]["index"]) << k;
+    }
+    const std::size_t index = list[k]["index"];
+    EXPECT_EQ(list[k].contains("theta_i"), index < data_.size()) << k;
+  }
+  // Below the limit, every one is listed.
+  sel.outliers.down_weighted.resize(10);
+  sel.outliers.weights.resize(10);
+  const ordered_json few = brdf::fit_result_json(sel, &data_)["selection"]["outliers"];
+  EXPECT_EQ(few["listed"], 10);
+  EXPECT_EQ(few["samples"].size(), 10u);
 }
 
 TEST(StoreSource, NamesTheRunAndItsUnits) {

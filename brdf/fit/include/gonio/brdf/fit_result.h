@@ -33,7 +33,10 @@ nlohmann::ordered_json fit_result_json(const FitSummary& summary);
 // the choice, the runner-up, BIC's choice, the reasons, the outliers, and each candidate's
 // screening BIC and, for the finalists, its cross-validation). With the data the selection
 // ran on, the down-weighted samples are listed with their directions and values; without,
-// by index only.
+// by index only. At most kListedOutliers are listed, those of the lowest weights, in index
+// order; "listed" says how many ("down_weighted" counts them all; gonio-fit --outliers FILE
+// writes them all as a sample file).
+inline constexpr std::size_t kListedOutliers = 1000;
 nlohmann::ordered_json fit_result_json(const Selection& selection, const FitData* data = nullptr);
 
 // A run of goniod's store as the source of a fit's samples ("store" in the result).
