@@ -551,7 +551,7 @@ Result<MainTable> main_section(const FitBenchConfig& c, const std::string& data_
       if (c.csv) GONIO_TRY(csv_row(c, csv_path, *model, m, n, samples, out));
     }
   }
-  std::filesystem::remove(csv_path);
+  if (!c.keep_data) std::filesystem::remove(csv_path);
   floors_and_checks(c, out, r);
   return out;
 }

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--held-out", config.held_out, "held-out directions per material")
       ->capture_default_str();
-  app.add_flag("--keep-data", config.keep_data, "keep the last data file");
+  app.add_flag("--keep-data", config.keep_data, "keep the last data file and its CSV copy");
   app.add_option("--materials", config.materials,
                  "only materials whose label or model contains one of these (e.g. blinn)");
   app.add_flag("!--defaults-only", config.all_settings,
