@@ -331,24 +331,24 @@ Result<void> Search::cross_validate(const std::vector<std::size_t>& finalists) {
 
 // A grown model whose growth does nothing at its optimum (a second lobe of zero scale, an
 // anisotropic lobe with equal widths): the model it grew from says the same with fewer
-// parameters.
-bool growth_idle(const Candidate& c) {
-  if (c.level < 2) return false;
+// parameters. The degeneracy that says so, or null.
+const Degeneracy* growth_idle(const Candidate& c) {
+  if (c.level < 2) return nullptr;
   for (const Degeneracy& d : c.summary.degeneracies)
-    if (d.kind == DegeneracyKind::kAtValue) return true;
-  return false;
+    if (d.kind == DegeneracyKind::kAtValue) return &d;
+  return nullptr;
 }
 
 // The lowest held-out loss, or the fewest parameters among those the data cannot tell from it.
 std::size_t Search::choose(const std::vector<std::size_t>& all) {
   std::vector<std::size_t> finalists;
   for (std::size_t i : all) {
-    if (!growth_idle(out_.candidates[i])) {
+    const Degeneracy* idle = growth_idle(out_.candidates[i]);
+    if (idle == nullptr) {
       finalists.push_back(i);
       continue;
     }
-    out_.reason += fmt::format("{} is left out: {}\n", out_.candidates[i].model,
-                               out_.candidates[i].summary.degeneracies.front().message);
+    out_.reason += fmt::format("{} is left out: {}\n", out_.candidates[i].model, idle->message);
   }
   if (finalists.empty()) finalists = all;
   // Held-out losses compared above rounding (internal::kLossFloor).

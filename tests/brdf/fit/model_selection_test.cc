@@ -19,6 +19,8 @@
 #include <complex>
 #include <functional>
 #include <random>
+#include <string>
+#include <string_view>
 
 #include "gonio/brdf/factory.h"
 #include "reference_formulas.h"
@@ -238,11 +240,40 @@ const Material kMaterials[] = {
 INSTANTIATE_TEST_SUITE_P(Materials, SelectsTheFamily, ::testing::ValuesIn(kMaterials),
                          [](const ::testing::TestParamInfo<Material>& p) { return p.param.name; });
 
-// A model that fits its training data but not the held-out folds loses: on a clear coat over
-// a rough base, the two-lobe model wins by held-out error, and the one-lobe models' held-out
-// errors stay close to their in-sample errors, as a model without overfitting's do.
+const Material& material(std::string_view name) {
+  for (const Material& m : kMaterials)
+    if (m.name == name) return m;
+  ADD_FAILURE() << "no material " << name;
+  return kMaterials[0];
+}
+
+// A grown model whose growth does nothing at its optimum (a second lobe of zero scale, an
+// anisotropic lobe with equal widths) is never chosen; a finalist of that kind is left out,
+// and the reason names it with that degeneracy. On the aluminium material (seen when this
+// test was written) two grown models end so, one of them a finalist.
+TEST(ModelSelection, IdleGrowthIsLeftOut) {
+  const Data d = make_data(material("conductor_aluminium"));
+  auto s = select_model(d.fit, SelectionOptions{});
+  ASSERT_TRUE(s) << s.error().message;
+  int idle = 0, idle_finalists = 0;
+  for (const Candidate& c : s->candidates) {
+    if (c.level < 2) continue;
+    const Degeneracy* at_value = nullptr;
+    for (const Degeneracy& g : c.summary.degeneracies)
+      if (g.kind == DegeneracyKind::kAtValue && at_value == nullptr) at_value = &g;
+    if (at_value == nullptr) continue;
+    ++idle;
+    EXPECT_NE(c.model, s->chosen) << s->reason;
+    if (!c.cv) continue;
+    ++idle_finalists;
+    EXPECT_THAT(s->reason, HasSubstr(c.model + " is left out: " + at_value->message + "\n"));
+  }
+  EXPECT_GE(idle, 1) << s->reason;
+  EXPECT_GE(idle_finalists, 1) << s->reason;
+}
+
 TEST(ModelSelection, RecordsHeldOutAndInSampleErrorsAndTheRunnerUp) {
-  const Material& m = kMaterials[9];
+  const Material& m = material("clear_coat_over_rough_base");
   const Data d = make_data(m);
   auto s = select_model(d.fit, SelectionOptions{});
   ASSERT_TRUE(s) << s.error().message;
@@ -266,7 +297,7 @@ TEST(ModelSelection, RecordsHeldOutAndInSampleErrorsAndTheRunnerUp) {
 // With outliers, the down-weighted samples are the outliers: the indices flagged are mostly
 // those made gross, and most gross ones are flagged. A user can still force a plain fit.
 TEST(ModelSelection, SaysWhichSamplesTheRobustFitDownWeighted) {
-  Material m = kMaterials[6];
+  const Material& m = material("plastic_5pc_outliers");
   const Data d = make_data(m);
   auto s = select_model(d.fit, SelectionOptions{});
   ASSERT_TRUE(s) << s.error().message;
