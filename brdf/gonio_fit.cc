@@ -32,6 +32,7 @@
 #include <glog/logging.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <fstream>
@@ -350,7 +351,8 @@ int fit_model(const Cli& cli, const brdf::FitData& data, Fitted* out) {
 // --outliers FILE: the samples that the chosen fit down-weighted below half weight, as a
 // sample file (docs/reference.md §5.1): their rows as read, their extra columns, and three
 // more: index (in the data, as the result's "index"), line (in the sample file; the row of a
-// store's run) and robust_weight. No rows when the chosen fit is not robust.
+// store's run) and robust_weight (each with "fit_" in front if the file has a column of that
+// name). No rows when the chosen fit is not robust.
 int write_outliers(const std::string& path, const brdf::SampleSet& all, const brdf::Outliers& o) {
   brdf::SampleSet out;
   out.origin = path;
@@ -359,8 +361,13 @@ int write_outliers(const std::string& path, const brdf::SampleSet& all, const br
   out.has_weight = all.has_weight;
   out.has_channel = all.has_channel;
   out.extra_columns = all.extra_columns;
-  for (const char* c : {"index", "line", "robust_weight"})
-    out.extra_columns.emplace_back(c);
+  for (std::string c : {"index", "line", "robust_weight"}) {
+    // A name the file's own columns already have gets "fit_" in front until it is new.
+    while (std::find(out.extra_columns.begin(), out.extra_columns.end(), c) !=
+           out.extra_columns.end())
+      c = "fit_" + c;
+    out.extra_columns.push_back(std::move(c));
+  }
   for (std::size_t k = 0; k < o.down_weighted.size(); ++k) {
     const std::size_t i = o.down_weighted[k];
     if (i >= all.samples.size()) return fail(fmt::format("--outliers: no sample {}", i));

@@ -574,7 +574,9 @@ Result<std::string> read_whole_file(int fd, const std::string& path, std::size_t
 // A sample file's text. A regular file is mapped, its pages taken straight from the page
 // cache: a copy into fresh memory had the kernel zero 170 MB (for 1.46 million rows) first,
 // which took as long as the parsing. Anything else is read into a buffer. The mapping is
-// private and read-only; the text is only ever read while the mapping lives.
+// private and read-only; the text is only ever read while the mapping lives. A file cut
+// short by another program while it is read would end this one with SIGBUS; the project's
+// own writer, write_sample_file, replaces a file by a rename, never in place.
 class FileText {
  public:
   FileText() = default;

@@ -168,6 +168,17 @@ TEST_F(GonioFit, AutoWritesTheSamplesItDownWeighted) {
     EXPECT_EQ(out->samples[k].brdf, set->samples[i].brdf) << k;
   }
   EXPECT_GE(gross, out->size() * 95 / 100);
+  // A file with a column of one of those names keeps it; the new one is renamed.
+  set->extra_columns = {"line"};
+  ASSERT_TRUE(brdf::write_sample_file(dir_.file("named.csv"), *set));
+  const CommandResult named =
+      gonio_fit({dir_.file("named.csv"), "--model", "auto", "--outliers", dir_.file("o3.csv")});
+  ASSERT_EQ(named.exit_code, 0) << named.out;
+  auto o3 = brdf::read_sample_file(dir_.file("o3.csv"));
+  ASSERT_TRUE(o3) << o3.error().message;
+  EXPECT_EQ(o3->extra_columns,
+            (std::vector<std::string>{"line", "index", "fit_line", "robust_weight"}));
+  EXPECT_EQ(o3->size(), out->size());
   const CommandResult fixed = gonio_fit(
       {dir_.file("dirty.csv"), "--model", "lambert+ggx", "--outliers", dir_.file("o2.csv")});
   EXPECT_EQ(fixed.exit_code, 2);
