@@ -3,7 +3,7 @@
 //   gonio-fit SAMPLES.csv --model NAME|auto [-o RESULT.json] [--loss log|relative|cosine]
 //   gonio-fit --store STORE.db --run ID|UUID --model NAME|auto [...the same options]
 //             [--robust none|huber|cauchy] [--robust-scale D] [--epsilon E] [--starts N]
-//             [--threads N] [--report brief|full]
+//             [--threads N] [--report brief|full] [--outliers FILE (with auto)]
 //   gonio-fit --eval RESULT.json DIRECTIONS.csv
 //   gonio-fit [SAMPLES.csv --model NAME | --from RESULT.json [SAMPLES.csv]]
 //             [--export-merl OUT.binary] [--export-mitsuba OUT.xml] [--export-pbrt OUT.pbrt]
@@ -349,7 +349,8 @@ int fit_model(const Cli& cli, const brdf::FitData& data, Fitted* out) {
 }
 
 // --outliers FILE: the samples that the chosen fit down-weighted below half weight, as a
-// sample file (docs/reference.md §5.1): their rows as read, their extra columns, and three
+// sample file (docs/reference.md §5.1): their values as read (written with 17 significant
+// digits, so the same doubles; comments are not kept), their extra columns, and three
 // more: index (in the data, as the result's "index"), line (in the sample file; the row of a
 // store's run) and robust_weight (each with "fit_" in front if the file has a column of that
 // name). No rows when the chosen fit is not robust.
@@ -398,11 +399,18 @@ int write_result(const Cli& cli, const ordered_json& j) {
   return 0;
 }
 
+// gonio-fit reads its sample file once and exits: it maps it (SampleReadOptions::map_file).
+brdf::SampleReadOptions mapped_read() {
+  brdf::SampleReadOptions o;
+  o.map_file = true;
+  return o;
+}
+
 // A fit of the samples of SAMPLES.csv or of --store: the result, then the exports asked for.
 int fit_samples(const Cli& cli) {
   ordered_json store_info;
   auto samples = cli.store_path.empty()
-                     ? brdf::read_sample_file(cli.samples_path)
+                     ? brdf::read_sample_file(cli.samples_path, mapped_read())
                      : read_store_samples(cli.store_path, cli.store_run, store_info);
   if (!samples) return fail(samples.error().message);
   auto data = brdf::make_fit_data(*samples);
@@ -438,6 +446,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (int code = check_store_options(cli)) return code;
+  if (!cli.outliers.empty() && (!cli.from.empty() || !cli.eval_result.empty()))
+    return fail("--outliers " + cli.outliers +
+                    ": only with a fit (--model auto), not with "
+                    "--from or --eval",
+                2);
   if (!cli.from.empty()) return export_from_result(cli);
   if (cli.samples_path.empty() && cli.store_path.empty())
     return fail("a sample file (or --store FILE --run ID) is needed", 2);

@@ -571,12 +571,12 @@ Result<std::string> read_whole_file(int fd, const std::string& path, std::size_t
   return text;
 }
 
-// A sample file's text. A regular file is mapped, its pages taken straight from the page
-// cache: a copy into fresh memory had the kernel zero 170 MB (for 1.46 million rows) first,
-// which took as long as the parsing. Anything else is read into a buffer. The mapping is
-// private and read-only; the text is only ever read while the mapping lives. A file cut
-// short by another program while it is read would end this one with SIGBUS; the project's
-// own writer, write_sample_file, replaces a file by a rename, never in place.
+// A sample file's text. With `map`, a regular file is mapped, its pages taken straight from
+// the page cache: a copy into fresh memory had the kernel zero 170 MB (for 1.46 million rows)
+// first, which took as long as the parsing. Otherwise, and for anything but a regular file,
+// it is read into a buffer. The mapping is read-only and lives as long as the text is read;
+// it does not freeze the file: a change made in place by another program shows through, and
+// a file cut short ends the process with SIGBUS (SampleReadOptions::map_file says who may).
 class FileText {
  public:
   FileText() = default;
@@ -589,14 +589,14 @@ class FileText {
     if (map_ != nullptr) ::munmap(map_, size_);
   }
 
-  static Result<FileText> open(const std::string& path) {
+  static Result<FileText> open(const std::string& path, bool map) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0)
       return make_error(ErrorCode::kIo, "{}: cannot open: {}", path, std::strerror(errno));
     FileText t;
     struct stat st {};
     const bool sized = ::fstat(fd, &st) == 0 && st.st_size > 0;
-    if (sized && S_ISREG(st.st_mode)) {
+    if (map && sized && S_ISREG(st.st_mode)) {
       t.size_ = static_cast<std::size_t>(st.st_size);
       void* m = ::mmap(nullptr, t.size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
       if (m != MAP_FAILED) t.map_ = m;
@@ -639,7 +639,7 @@ Result<SampleSet> parse_samples(std::string_view text, std::string origin,
 }
 
 Result<SampleSet> read_sample_file(const std::string& path, const SampleReadOptions& options) {
-  auto text = FileText::open(path);
+  auto text = FileText::open(path, options.map_file);
   if (!text) return tl::unexpected(text.error());
   return parse_samples(text->view(), path, options);
 }

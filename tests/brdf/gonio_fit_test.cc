@@ -171,8 +171,8 @@ TEST_F(GonioFit, AutoWritesTheSamplesItDownWeighted) {
   // A file with a column of one of those names keeps it; the new one is renamed.
   set->extra_columns = {"line"};
   ASSERT_TRUE(brdf::write_sample_file(dir_.file("named.csv"), *set));
-  const CommandResult named =
-      gonio_fit({dir_.file("named.csv"), "--model", "auto", "--outliers", dir_.file("o3.csv")});
+  const CommandResult named = gonio_fit({dir_.file("named.csv"), "--model", "auto", "--outliers",
+                                         dir_.file("o3.csv"), "--threads", "2"});
   ASSERT_EQ(named.exit_code, 0) << named.out;
   auto o3 = brdf::read_sample_file(dir_.file("o3.csv"));
   ASSERT_TRUE(o3) << o3.error().message;
@@ -184,6 +184,10 @@ TEST_F(GonioFit, AutoWritesTheSamplesItDownWeighted) {
   EXPECT_EQ(fixed.exit_code, 2);
   EXPECT_THAT(fixed.out, HasSubstr("--outliers"));
   EXPECT_THAT(fixed.out, HasSubstr("only with --model auto"));
+  const CommandResult eval = gonio_fit(
+      {"--eval", dir_.file("fit.json"), dir_.file("dirty.csv"), "--outliers", dir_.file("o4.csv")});
+  EXPECT_EQ(eval.exit_code, 2);
+  EXPECT_THAT(eval.out, HasSubstr("not with --from or --eval"));
 }
 
 TEST_F(GonioFit, BadInputIsRefusedWithTheRows) {

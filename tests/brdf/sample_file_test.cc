@@ -406,10 +406,10 @@ TEST(SampleFile, LargeFileReadInParallelAsInSerial) {
   EXPECT_THAT(empty.error().message, HasSubstr("empty.csv: no header row"));
 }
 
-// A regular file is mapped; anything else (here a FIFO, as a pipe into gonio-fit would be) is
-// read into a buffer: the same rows either way. A file without extra columns keeps no
-// per-row list of them.
-TEST(SampleFile, PipeReadsAsAFileAndNoExtraColumnsKeepNoList) {
+// Asked to map (gonio-fit does), a regular file is mapped and anything else (here a FIFO, as
+// a pipe into gonio-fit would be) is read into a buffer; by default every file is read. The
+// same rows each way. A file without extra columns keeps no per-row list of them.
+TEST(SampleFile, MappedReadAndFifoGiveTheRowsOfARead) {
   SampleSet set;
   set.has_brdf = true;
   for (int i = 0; i < 5000; ++i) {
@@ -423,21 +423,32 @@ TEST(SampleFile, PipeReadsAsAFileAndNoExtraColumnsKeepNoList) {
   testing::TempDir dir;
   const std::string path = dir.file("plain.csv");
   ASSERT_TRUE(write_sample_file(path, set));
-  auto mapped = read_sample_file(path);
+  SampleReadOptions map;
+  map.map_file = true;
+  auto read = read_sample_file(path);
+  ASSERT_TRUE(read) << read.error().message;
+  ASSERT_EQ(read->size(), set.size());
+  EXPECT_TRUE(read->extra_columns.empty());
+  EXPECT_TRUE(read->extra_values.empty());
+  for (std::size_t i = 0; i < set.size(); ++i)
+    EXPECT_EQ(read->samples[i].brdf, set.samples[i].brdf) << i;
+  auto mapped = read_sample_file(path, map);
   ASSERT_TRUE(mapped) << mapped.error().message;
-  ASSERT_EQ(mapped->size(), set.size());
-  EXPECT_TRUE(mapped->extra_columns.empty());
-  EXPECT_TRUE(mapped->extra_values.empty());
+  expect_same_sets(*read, *mapped, "mapped");
   const std::string fifo = dir.file("pipe.csv");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
   const std::string text = testing::read_file(path);
   std::jthread writer([&] { testing::write_file(fifo, text); });
-  auto piped = read_sample_file(fifo);
+  auto piped = read_sample_file(fifo, map);
   writer.join();
   ASSERT_TRUE(piped) << piped.error().message;
-  expect_same_sets(*mapped, *piped, "a FIFO");
-  for (std::size_t i = 0; i < set.size(); ++i)
-    EXPECT_EQ(piped->samples[i].brdf, set.samples[i].brdf) << i;
+  expect_same_sets(*read, *piped, "a FIFO");
+  // The errors of a mapped read are a read's.
+  testing::write_file(dir.file("bad.csv"), "theta_i,phi_i,theta_o,phi_o,brdf\n10,0,20,180,-1\n");
+  auto bad = read_sample_file(dir.file("bad.csv"), map);
+  ASSERT_FALSE(bad);
+  EXPECT_THAT(bad.error().message, HasSubstr("bad.csv: 1 bad row: "));
+  EXPECT_THAT(bad.error().message, HasSubstr("line 2: brdf = -1: must be in [0, inf]"));
 }
 
 TEST(SampleFile, MissingFileIsNamed) {

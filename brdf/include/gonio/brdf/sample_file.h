@@ -61,6 +61,11 @@ struct SampleReadOptions {
   // numbers and the messages are the same as a read on one thread.
   int threads = 0;
   std::size_t min_chunk_bytes = 1 << 20;
+  // Map a regular file instead of reading it into memory: on a file of a million rows, half
+  // of a fresh process's read time was the kernel zeroing the buffer's pages. But a file cut
+  // short by another program while it is mapped ends the process (SIGBUS), so only a program
+  // that reads a file once and is done (gonio-fit) asks for it; the daemon never does.
+  bool map_file = false;
 };
 
 Result<SampleSet> parse_samples(std::string_view text, std::string origin,

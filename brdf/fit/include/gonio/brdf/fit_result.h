@@ -7,8 +7,8 @@
 //    ["multimodality"], ["notes"], ["selection": {"chosen", "criterion", "runner_up",
 //    "bic_choice", "screened_on", "cross_validated_on", "folds", "fits", "time_s", "reason",
 //    "outliers": {"robust", "detected", "reason", "bulk_scale", "tail_fraction",
-//    "down_weighted", ["samples": [{"index", "weight", "theta_i", "phi_i", "theta_o", "phi_o",
-//    "brdf"}]]}, "candidates": [{"model", "level", "parameters", "bic", "log_rmse",
+//    "down_weighted", ["listed", "samples": [{"index", "weight", "theta_i", "phi_i", "theta_o",
+//    "phi_o", "brdf"}]]}, "candidates": [{"model", "level", "parameters", "bic", "log_rmse",
 //    ["grown_from"], "cv": null | {"heldout_mean_r2", "heldout_se", "insample_mean_r2",
 //    "heldout_log_rmse"}}]}]}
 //
