@@ -18,6 +18,9 @@
 //   R_s = (a² + b² − 2ac + c²) / (a² + b² + 2ac + c²),
 //   R_p = R_s (c²(a² + b²) − 2acs² + s⁴) / (c²(a² + b²) + 2acs² + s⁴),
 //   F = (R_s + R_p)/2.
+// Computed as F = R_s · P/(P + Q), where R_p = R_s (P − Q)/(P + Q) with P = c²(a² + b²) + s⁴
+// and Q = 2acs², that is with one division for R_s and R_p together instead of two (and
+// without the difference P − Q): the fitter evaluates it, and its Jet, once per sample.
 //
 // All three lie in [0, 1] on their domains. Square roots go through sqrt_pos, so a Jet
 // derivative stays finite where an argument reaches zero (k = 0 with n = sin θ).
@@ -56,11 +59,10 @@ internal::Common<T, C> fresnel_conductor(const T& n, const T& k, const C& c) {
   const R t = n * n - k * k - s2;
   const R a2b2 = internal::sqrt_pos(R(t * t + 4.0 * n * n * k * k));
   const R a = internal::sqrt_pos(R(0.5 * (a2b2 + t)));
-  const R rs = (a2b2 - 2.0 * a * c + c2) / (a2b2 + 2.0 * a * c + c2);
-  const R p_num = c2 * a2b2 - 2.0 * a * c * s2 + s2 * s2;
-  const R p_den = c2 * a2b2 + 2.0 * a * c * s2 + s2 * s2;
-  const R rp = rs * (p_num / p_den);
-  return 0.5 * (rs + rp);
+  const R ac2 = 2.0 * a * c;
+  const R s_plus = a2b2 + c2;
+  const R p = c2 * a2b2 + s2 * s2;
+  return (s_plus - ac2) * p / ((s_plus + ac2) * (p + ac2 * s2));
 }
 
 // Fresnel terms as parameter policies of CookTorrance (cook_torrance.h): the parameters they
