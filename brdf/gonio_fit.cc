@@ -44,6 +44,7 @@
 #include <vector>
 
 #include "gonio/brdf/factory.h"
+#include "gonio/brdf/fit_data.h"
 #include "gonio/brdf/fit_result.h"
 #include "gonio/brdf/fitter.h"
 #include "gonio/brdf/material_export.h"
@@ -283,9 +284,7 @@ int export_from_result(const Cli& cli) {
     const std::string path = cli.samples_path.empty() ? loaded->samples : cli.samples_path;
     if (path.empty())
       return fail("--plot with --from: give SAMPLES.csv (" + cli.from + " names no samples)", 2);
-    auto samples = brdf::read_sample_file(path);
-    if (!samples) return fail(samples.error().message);
-    auto d = brdf::make_fit_data(*samples);
+    auto d = brdf::read_fit_data(path);
     if (!d) return fail(d.error().message);
     data = std::move(*d);
   }
@@ -409,11 +408,20 @@ brdf::SampleReadOptions mapped_read() {
 // A fit of the samples of SAMPLES.csv or of --store: the result, then the exports asked for.
 int fit_samples(const Cli& cli) {
   ordered_json store_info;
-  auto samples = cli.store_path.empty()
-                     ? brdf::read_sample_file(cli.samples_path, mapped_read())
-                     : read_store_samples(cli.store_path, cli.store_run, store_info);
-  if (!samples) return fail(samples.error().message);
-  auto data = brdf::make_fit_data(*samples);
+  // The rows as read are kept only for --outliers, which writes some of them back, and for a
+  // store; a sample file is otherwise read straight into the fitter's arrays.
+  std::optional<brdf::SampleSet> samples;
+  Result<brdf::FitData> data;
+  if (cli.store_path.empty() && cli.outliers.empty()) {
+    data = brdf::read_fit_data(cli.samples_path, mapped_read());
+  } else {
+    auto read = cli.store_path.empty()
+                    ? brdf::read_sample_file(cli.samples_path, mapped_read())
+                    : read_store_samples(cli.store_path, cli.store_run, store_info);
+    if (!read) return fail(read.error().message);
+    samples = std::move(*read);
+    data = brdf::make_fit_data(*samples);
+  }
   if (!data) return fail(data.error().message);
   Fitted fitted;
   if (int code = fit_model(cli, *data, &fitted)) return code;

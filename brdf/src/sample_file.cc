@@ -21,6 +21,8 @@
 #include <thread>
 #include <utility>
 
+#include "gonio/brdf/fit_data.h"
+#include "gonio/brdf/shading_frame.h"
 #include "gonio/common/text.h"
 
 namespace gonio::brdf {
@@ -198,9 +200,12 @@ struct RowPlan {
   int channel = -1;                   // the channel's field, -1: none
   std::vector<std::size_t> extras;    // the fields of the extra columns, in file order
   std::size_t fields = 0;             // fields a row must have
+  bool sigma = false, weight = false;  // whether the rows have them
 };
 
-RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions& options) {
+// The plan of a read that keeps the rows' text (the channel, the extra columns) or not.
+RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions& options,
+                 bool keep_text) {
   RowPlan plan;
   const double t = options.max_theta_deg;
   auto add = [&](Column c, double lo, double hi, bool lo_open, double Sample::*member) {
@@ -213,10 +218,13 @@ RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions&
   if (set.has_brdf) add(kBrdf, 0, HUGE_VAL, false, &Sample::brdf);
   if (set.has_sigma) add(kSigma, 0, HUGE_VAL, true, &Sample::sigma);
   if (set.has_weight) add(kWeight, 0, HUGE_VAL, false, &Sample::weight);
-  if (set.has_channel) plan.channel = h.at(kChannel);
-  for (int e : h.extra_index)
-    plan.extras.push_back(static_cast<std::size_t>(e));
+  if (set.has_channel && keep_text) plan.channel = h.at(kChannel);
+  if (keep_text)
+    for (int e : h.extra_index)
+      plan.extras.push_back(static_cast<std::size_t>(e));
   plan.fields = h.fields;
+  plan.sigma = set.has_sigma;
+  plan.weight = set.has_weight;
   return plan;
 }
 
@@ -302,11 +310,82 @@ struct LineMessage {
   std::string message;
 };
 
-// What the reader of a span of data lines found: the good rows in order, the bad rows (all
-// counted, the first max_listed described), or the line that stops the whole read.
-struct RowsRead {
+// A fitted row of the fitter's arrays; make_fit_data and a read into a FitData both add their
+// rows through it, so that both give the same doubles.
+void append_fit_row(const Sample& s, bool sigma, bool weight, FitData* d) {
+  d->wi.push_back(direction_from_angles_deg(s.theta_i_deg, s.phi_i_deg));
+  d->wo.push_back(direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg));
+  d->f.push_back(s.brdf);
+  if (sigma) d->sigma.push_back(s.sigma);
+  if (weight) d->weight.push_back(s.weight);
+}
+
+template <typename T>
+void reserve_large(std::size_t n, std::vector<T>* v);
+
+// Where the good rows of a read go. SampleRows keeps them as Samples, with their line numbers
+// and extra columns (a SampleSet's); FitRows keeps only what a fit uses (a FitData). Both
+// take a chunk's rows in order, then the later chunks' rows after them, the line numbers of
+// those shifted by the lines of the chunks before them.
+struct SampleRows {
+  static constexpr bool kKeepsText = true;
   std::vector<Sample> samples;
   std::vector<std::vector<std::string>> extras;
+  bool keep_extras = false;
+
+  void reserve(std::size_t n, const RowPlan& plan) {
+    keep_extras = !plan.extras.empty();
+    reserve_large(n, &samples);
+    if (keep_extras) reserve_large(n, &extras);
+  }
+  // A file without extra columns keeps no per-row list of them (24 bytes a row, and a third
+  // of the reader's first-touch page faults on a large file, for nothing).
+  void add(Sample&& s, std::size_t line_no, std::vector<std::string>&& row_extras) {
+    s.line = line_no;
+    samples.push_back(std::move(s));
+    if (keep_extras) extras.push_back(std::move(row_extras));
+  }
+  void append(SampleRows&& later, std::size_t line_offset) {
+    for (Sample& s : later.samples) {
+      s.line += line_offset;
+      samples.push_back(std::move(s));
+    }
+    std::move(later.extras.begin(), later.extras.end(), std::back_inserter(extras));
+  }
+};
+
+struct FitRows {
+  static constexpr bool kKeepsText = false;
+  FitData data;
+  bool sigma = false, weight = false;
+
+  void reserve(std::size_t n, const RowPlan& plan) {
+    sigma = plan.sigma;
+    weight = plan.weight;
+    reserve_large(n, &data.wi);
+    reserve_large(n, &data.wo);
+    reserve_large(n, &data.f);
+    if (sigma) reserve_large(n, &data.sigma);
+    if (weight) reserve_large(n, &data.weight);
+  }
+  void add(Sample&& s, std::size_t /*line_no*/, std::vector<std::string>&& /*extras*/) {
+    append_fit_row(s, sigma, weight, &data);
+  }
+  void append(FitRows&& later, std::size_t /*line_offset*/) {
+    auto join = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
+    join(data.wi, later.data.wi);
+    join(data.wo, later.data.wo);
+    join(data.f, later.data.f);
+    join(data.sigma, later.data.sigma);
+    join(data.weight, later.data.weight);
+  }
+};
+
+// What the reader of a span of data lines found: the good rows in order, the bad rows (all
+// counted, the first max_listed described), or the line that stops the whole read.
+template <typename Rows>
+struct RowsRead {
+  Rows rows;
   std::size_t bad_count = 0;
   std::vector<LineMessage> bad_listed;
   std::optional<LineMessage> fatal;
@@ -319,26 +398,18 @@ struct RowContext {
   const SampleReadOptions& options;
 };
 
-template <typename Describe>
-void add_bad_row(RowsRead* out, std::size_t line_no, const RowContext& cx, Describe&& describe) {
+template <typename Out, typename Describe>
+void add_bad_row(Out* out, std::size_t line_no, const RowContext& cx, Describe&& describe) {
   ++out->bad_count;
   if (out->bad_listed.size() < cx.options.max_listed_errors)
     out->bad_listed.push_back({line_no, describe()});
 }
 
-// A file without extra columns keeps no per-row list of them (24 bytes a row, and a third of
-// the reader's first-touch page faults on a large file, for nothing).
-void add_row(Sample s, std::size_t line_no, std::vector<std::string> extras, const RowContext& cx,
-             RowsRead* out) {
-  s.line = line_no;
-  out->samples.push_back(std::move(s));
-  if (!cx.plan.extras.empty()) out->extras.push_back(std::move(extras));
-}
-
 // A row the fast path did not take: quoted fields or a problem, read and described as a
 // row has always been.
+template <typename Rows>
 void read_row_in_full(std::string_view line, std::size_t line_no, const RowContext& cx,
-                      RowsRead* out) {
+                      RowsRead<Rows>* out) {
   auto fields = split_record(line);
   if (!fields) {
     out->fatal = LineMessage{line_no, fields.error().message};
@@ -364,12 +435,13 @@ void read_row_in_full(std::string_view line, std::size_t line_no, const RowConte
   std::vector<std::string> extras;
   for (std::size_t e : cx.plan.extras)
     extras.push_back((*fields)[e]);
-  add_row(std::move(s), line_no, std::move(extras), cx, out);
+  out->rows.add(std::move(s), line_no, std::move(extras));
 }
 
 // One line after the header: blank, a comment, or a data row (by the fast path when it can).
+template <typename Rows>
 void read_data_line(std::string_view line, std::size_t line_no, const RowContext& cx,
-                    std::vector<std::string_view>* scratch, RowsRead* out) {
+                    std::vector<std::string_view>* scratch, RowsRead<Rows>* out) {
   const std::string_view content = trim_field(line);
   if (content.empty()) return;
   if (content.front() == '#') {
@@ -382,7 +454,7 @@ void read_data_line(std::string_view line, std::size_t line_no, const RowContext
     extras.reserve(cx.plan.extras.size());
     for (std::size_t e : cx.plan.extras)
       extras.emplace_back((*scratch)[e]);
-    add_row(std::move(s), line_no, std::move(extras), cx, out);
+    out->rows.add(std::move(s), line_no, std::move(extras));
     return;
   }
   read_row_in_full(line, line_no, cx, out);
@@ -400,6 +472,13 @@ void prefer_huge_pages(const void* p, std::size_t bytes) {
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
+// Room for n elements, in huge pages where the kernel gives them.
+template <typename T>
+void reserve_large(std::size_t n, std::vector<T>* v) {
+  v->reserve(n);
+  prefer_huge_pages(v->data(), n * sizeof(T));
+}
+
 // Rows expected in `bytes` of data, from the length of the lines at its start, for one
 // allocation; never more than the most rows the bytes can hold (a stored row has its four
 // angles and a comma between each two fields).
@@ -411,14 +490,10 @@ std::size_t expected_rows(std::string_view data, std::size_t bytes, std::size_t 
 }
 
 // The data lines of `text` (whole lines), the first numbered first_line.
+template <typename Rows>
 void read_rows(std::string_view text, std::size_t first_line, std::size_t reserve,
-               const RowContext& cx, RowsRead* out) {
-  out->samples.reserve(reserve);
-  prefer_huge_pages(out->samples.data(), reserve * sizeof(Sample));
-  if (!cx.plan.extras.empty()) {
-    out->extras.reserve(reserve);
-    prefer_huge_pages(out->extras.data(), reserve * sizeof(out->extras[0]));
-  }
+               const RowContext& cx, RowsRead<Rows>* out) {
+  out->rows.reserve(reserve, cx.plan);
   std::vector<std::string_view> scratch;
   std::size_t pos = 0;
   while (pos < text.size() && !out->fatal) {
@@ -454,12 +529,13 @@ std::size_t reader_count(std::size_t bytes, const SampleReadOptions& options) {
 // The data lines, after the header at line data_line - 1 or before, split in chunks read in
 // parallel: chunk 0 on this thread, numbered from data_line, the others numbered from 1 (their
 // offsets are known once the chunks before them are read).
-std::vector<RowsRead> read_chunks(std::string_view data, std::size_t data_line,
-                                  const RowContext& cx) {
+template <typename Rows>
+std::vector<RowsRead<Rows>> read_chunks(std::string_view data, std::size_t data_line,
+                                        const RowContext& cx) {
   const std::vector<std::size_t> starts = chunk_starts(data, reader_count(data.size(), cx.options));
   const std::size_t n = starts.size() - 1;
   auto chunk = [&](std::size_t k) { return data.substr(starts[k], starts[k + 1] - starts[k]); };
-  std::vector<RowsRead> parts(n);
+  std::vector<RowsRead<Rows>> parts(n);
   auto read_chunk = [&](std::size_t k) {
     const std::string_view text = chunk(k);
     read_rows(text, 1, expected_rows(text, text.size(), cx.plan.fields), cx, &parts[k]);
@@ -479,36 +555,32 @@ std::vector<RowsRead> read_chunks(std::string_view data, std::size_t data_line,
   return parts;
 }
 
-// The chunks' rows into *set, in order, with their lines numbered in the file; the read's
-// error if a line stopped it or a row is bad, as a serial read would give it.
-Result<void> merge_chunks(std::vector<RowsRead> parts, std::size_t data_line,
-                          const SampleReadOptions& options, SampleSet* set) {
+// The chunks' rows, in order, with their lines numbered in the file; the read's error if a line
+// stopped it or a row is bad, as a serial read would give it.
+template <typename Rows>
+Result<Rows> merge_chunks(std::vector<RowsRead<Rows>> parts, std::size_t data_line,
+                          const SampleReadOptions& options, const std::string& origin) {
+  Rows rows;
   BadRows bad(options.max_listed_errors);
   std::size_t next_line = data_line;  // the file's line number of the next chunk's first line
   for (std::size_t k = 0; k < parts.size(); ++k) {
-    RowsRead& p = parts[k];
+    RowsRead<Rows>& p = parts[k];
     const std::size_t offset = k == 0 ? 0 : next_line - 1;  // added to the chunk's line numbers
     next_line += p.lines;
     if (p.fatal)
-      return make_error(ErrorCode::kInvalidArgument, "{}: line {}: {}", set->origin,
+      return make_error(ErrorCode::kInvalidArgument, "{}: line {}: {}", origin,
                         p.fatal->line + offset, p.fatal->message);
     bad.count += p.bad_count;
     for (const LineMessage& m : p.bad_listed)
       if (bad.listed.size() < bad.max_listed)
         bad.listed.push_back(fmt::format("line {}: {}", m.line + offset, m.message));
-    if (k == 0) {
-      set->samples = std::move(p.samples);
-      set->extra_values = std::move(p.extras);
-      continue;
-    }
-    for (Sample& s : p.samples) {
-      s.line += offset;
-      set->samples.push_back(std::move(s));
-    }
-    std::move(p.extras.begin(), p.extras.end(), std::back_inserter(set->extra_values));
+    if (k == 0)
+      rows = std::move(p.rows);
+    else
+      rows.append(std::move(p.rows), offset);
   }
-  if (bad.count > 0) return bad.error(set->origin);
-  return {};
+  if (bad.count > 0) return bad.error(origin);
+  return rows;
 }
 
 // The lines up to and including the header row: comments, blank lines, the header. The
@@ -623,25 +695,66 @@ class FileText {
   std::string copy_;
 };
 
+// The rows of `text` into Rows; *set gets the origin, the header's columns and flags.
+template <typename Rows>
+Result<Rows> parse_rows(std::string_view text, const SampleReadOptions& options, SampleSet* set) {
+  auto preamble = read_preamble(text, options, set);
+  if (!preamble) return tl::unexpected(preamble.error());
+  const RowPlan plan = row_plan(preamble->header, *set, options, Rows::kKeepsText);
+  const RowContext cx{plan, options};
+  auto parts = read_chunks<Rows>(text.substr(preamble->data_pos), preamble->data_line, cx);
+  return merge_chunks(std::move(parts), preamble->data_line, options, set->origin);
+}
+
 }  // namespace
 
 Result<SampleSet> parse_samples(std::string_view text, std::string origin,
                                 const SampleReadOptions& options) {
   SampleSet set;
   set.origin = std::move(origin);
-  auto preamble = read_preamble(text, options, &set);
-  if (!preamble) return tl::unexpected(preamble.error());
-  const RowPlan plan = row_plan(preamble->header, set, options);
-  const RowContext cx{plan, options};
-  auto parts = read_chunks(text.substr(preamble->data_pos), preamble->data_line, cx);
-  GONIO_TRY(merge_chunks(std::move(parts), preamble->data_line, options, &set));
+  auto rows = parse_rows<SampleRows>(text, options, &set);
+  if (!rows) return tl::unexpected(rows.error());
+  set.samples = std::move(rows->samples);
+  set.extra_values = std::move(rows->extras);
   return set;
+}
+
+Result<FitData> parse_fit_data(std::string_view text, std::string origin,
+                               const SampleReadOptions& options) {
+  SampleReadOptions o = options;
+  o.require_brdf = true;
+  SampleSet header;
+  header.origin = std::move(origin);
+  auto rows = parse_rows<FitRows>(text, o, &header);
+  if (!rows) return tl::unexpected(rows.error());
+  return std::move(rows->data);
+}
+
+Result<FitData> make_fit_data(const SampleSet& samples) {
+  if (!samples.has_brdf)
+    return make_error(ErrorCode::kInvalidArgument, "{}: no brdf column to fit", samples.origin);
+  FitData d;
+  const std::size_t n = samples.size();
+  d.wi.reserve(n);
+  d.wo.reserve(n);
+  d.f.reserve(n);
+  if (samples.has_sigma) d.sigma.reserve(n);
+  if (samples.has_weight) d.weight.reserve(n);
+  for (const Sample& s : samples.samples)
+    append_fit_row(s, samples.has_sigma, samples.has_weight, &d);
+  return d;
 }
 
 Result<SampleSet> read_sample_file(const std::string& path, const SampleReadOptions& options) {
   auto text = FileText::open(path, options.map_file);
   if (!text) return tl::unexpected(text.error());
   return parse_samples(text->view(), path, options);
+}
+
+Result<FitData> read_fit_data(const std::string& path, const SampleReadOptions& options) {
+  auto text = FileText::open(path, options.map_file);
+  if (!text) return tl::unexpected(text.error());
+  return parse_fit_data(text->view(), path, options);
 }
 
 std::string format_samples(const SampleSet& set) {

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <thread>
 
+#include "gonio/brdf/fit_data.h"
 #include "test_env.h"
 
 namespace gonio::brdf {
@@ -193,6 +194,26 @@ constexpr std::string_view kMixedHeader =
     "# gonio samples format_version=1\nphi_o,theta_i,phi_i,theta_o,brdf,channel,sigma,weight,"
     "note\r\n";
 
+// The fitter's arrays of two reads, compared exactly.
+void expect_same_fit_data(const FitData& a, const FitData& b, const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_EQ(a.size(), b.size());
+  for (const FitData* d : {&a, &b}) {
+    ASSERT_EQ(d->wi.size(), d->size());
+    ASSERT_EQ(d->wo.size(), d->size());
+  }
+  EXPECT_EQ(a.f, b.f);
+  EXPECT_EQ(a.sigma, b.sigma);
+  EXPECT_EQ(a.weight, b.weight);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (const auto& [u, v] : {std::pair{a.wi[i], b.wi[i]}, std::pair{a.wo[i], b.wo[i]}}) {
+      EXPECT_EQ(u.x, v.x) << i;
+      EXPECT_EQ(u.y, v.y) << i;
+      EXPECT_EQ(u.z, v.z) << i;
+    }
+  }
+}
+
 // Rows of every kind the reader takes: plain and quoted fields, CRLF, blank and comment lines
 // between the rows, spaces around values, extra columns (under kMixedHeader).
 std::string mixed_rows(int rows) {
@@ -369,18 +390,24 @@ TEST(SampleFile, NumbersAreReadAsTheyAlwaysWere) {
   }
 }
 
+// The i-th of a large set's samples: directions spread over the hemisphere, a smooth value.
+Sample spread_sample(int i) {
+  Sample s;
+  s.theta_i_deg = std::fmod(0.0123456789 * i, 90);
+  s.phi_i_deg = std::fmod(1.23456789 * i, 360) - 180;
+  s.theta_o_deg = std::fmod(0.0987654321 * i, 90);
+  s.phi_o_deg = std::fmod(9.87654321 * i, 360) - 180;
+  s.brdf = std::exp(-1e-4 * i) / M_PI;
+  return s;
+}
+
 // A file of a few megabytes is read in chunks with the default options.
 TEST(SampleFile, LargeFileReadInParallelAsInSerial) {
   SampleSet set;
   set.has_brdf = set.has_sigma = true;
   set.extra_columns = {"pixels"};
   for (int i = 0; i < 30000; ++i) {
-    Sample s;
-    s.theta_i_deg = std::fmod(0.0123456789 * i, 90);
-    s.phi_i_deg = std::fmod(1.23456789 * i, 360) - 180;
-    s.theta_o_deg = std::fmod(0.0987654321 * i, 90);
-    s.phi_o_deg = std::fmod(9.87654321 * i, 360) - 180;
-    s.brdf = std::exp(-1e-4 * i) / M_PI;
+    Sample s = spread_sample(i);
     s.sigma = 1e-3 * s.brdf + 1e-9;
     set.samples.push_back(s);
     set.extra_values.push_back({std::to_string(i % 97)});
@@ -449,6 +476,86 @@ TEST(SampleFile, MappedReadAndFifoGiveTheRowsOfARead) {
   ASSERT_FALSE(bad);
   EXPECT_THAT(bad.error().message, HasSubstr("bad.csv: 1 bad row: "));
   EXPECT_THAT(bad.error().message, HasSubstr("line 2: brdf = -1: must be in [0, inf]"));
+}
+
+// Read straight into the fitter's arrays, a file gives what make_fit_data gives of its rows,
+// bit for bit, on any number of threads; and the same errors.
+TEST(SampleFile, FitDataReadGivesTheArraysOfTheRows) {
+  const std::string text = std::string(kMixedHeader) + mixed_rows(60);
+  auto rows = parse_samples(text, "mixed.csv", on_threads(1));
+  ASSERT_TRUE(rows) << rows.error().message;
+  auto expected = make_fit_data(*rows);
+  ASSERT_TRUE(expected) << expected.error().message;
+  ASSERT_EQ(expected->size(), 60u);
+  ASSERT_EQ(expected->sigma.size(), 60u);
+  ASSERT_EQ(expected->weight.size(), 60u);
+  EXPECT_NEAR(expected->wi[7].z, std::cos(2.59 * M_PI / 180), 1e-15);  // theta_i = 0.37 * 7
+  for (int threads = 1; threads <= 24; ++threads) {
+    auto direct = parse_fit_data(text, "mixed.csv", on_threads(threads));
+    ASSERT_TRUE(direct) << direct.error().message;
+    expect_same_fit_data(*expected, *direct, std::to_string(threads) + " threads");
+  }
+  // Without sigma and weight columns, their arrays stay empty, as make_fit_data leaves them.
+  const std::string bare = "theta_i,phi_i,theta_o,phi_o,brdf\n10,0,20,180,0.5\n30,45,60,-135,2\n";
+  auto bare_direct = parse_fit_data(bare, "bare.csv");
+  ASSERT_TRUE(bare_direct) << bare_direct.error().message;
+  EXPECT_TRUE(bare_direct->sigma.empty());
+  EXPECT_TRUE(bare_direct->weight.empty());
+  expect_same_fit_data(*make_fit_data(*parse_samples(bare, "bare.csv")), *bare_direct, "bare");
+  // The errors: bad rows, a line that stops the read, a missing brdf column even when the
+  // options say a brdf is not required (a fit needs it).
+  std::string bad = std::string(kMixedHeader) + mixed_rows(20) + "0,0,0,0,nan,x,1,1,n\n";
+  bad += mixed_rows(20) + "0,95,0,0,1,x,1,1,n\n0,0,0,0,\"1,x,1,1,n\n" + mixed_rows(3);
+  for (int threads : {1, 2, 3, 7}) {
+    auto a = parse_samples(bad, "bad.csv", on_threads(threads));
+    auto b = parse_fit_data(bad, "bad.csv", on_threads(threads));
+    ASSERT_FALSE(a);
+    ASSERT_FALSE(b);
+    EXPECT_EQ(a.error().message, b.error().message) << threads << " threads";
+    const std::string many_bad = bad.substr(0, bad.rfind("0,0,0,0,\""));
+    auto c = parse_samples(many_bad, "bad.csv", on_threads(threads));
+    auto d = parse_fit_data(many_bad, "bad.csv", on_threads(threads));
+    ASSERT_FALSE(c);
+    ASSERT_FALSE(d);
+    EXPECT_THAT(c.error().message, HasSubstr("2 bad rows"));
+    EXPECT_EQ(c.error().message, d.error().message) << threads << " threads";
+  }
+  SampleReadOptions directions_only;
+  directions_only.require_brdf = false;
+  auto no_brdf =
+      parse_fit_data("theta_i,phi_i,theta_o,phi_o\n1,2,3,4\n", "dirs.csv", directions_only);
+  ASSERT_FALSE(no_brdf);
+  EXPECT_THAT(no_brdf.error().message, HasSubstr("dirs.csv: line 1: the header has no 'brdf'"));
+}
+
+// A file of a few megabytes, read in parallel chunks, mapped or not.
+TEST(SampleFile, LargeFileReadIntoFitData) {
+  SampleSet set;
+  set.has_brdf = set.has_weight = true;
+  for (int i = 0; i < 40000; ++i) {
+    Sample s = spread_sample(i);
+    s.weight = 1 + i % 3;
+    set.samples.push_back(s);
+  }
+  testing::TempDir dir;
+  const std::string path = dir.file("large.csv");
+  ASSERT_TRUE(write_sample_file(path, set));
+  auto rows = read_sample_file(path, on_threads(1));
+  ASSERT_TRUE(rows) << rows.error().message;
+  auto expected = make_fit_data(*rows);
+  ASSERT_TRUE(expected) << expected.error().message;
+  SampleReadOptions map;
+  map.map_file = true;
+  for (const auto& [options, what] :
+       {std::pair{SampleReadOptions{}, "read"}, std::pair{map, "mapped"},
+        std::pair{on_threads(2, 4096), "2 threads"}, std::pair{on_threads(5, 4096), "5 threads"}}) {
+    auto direct = read_fit_data(path, options);
+    ASSERT_TRUE(direct) << direct.error().message;
+    expect_same_fit_data(*expected, *direct, what);
+  }
+  auto missing = read_fit_data(dir.file("none.csv"));
+  ASSERT_FALSE(missing);
+  EXPECT_THAT(missing.error().message, HasSubstr("none.csv: cannot open"));
 }
 
 TEST(SampleFile, MissingFileIsNamed) {

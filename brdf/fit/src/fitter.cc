@@ -654,26 +654,6 @@ Result<RobustLoss> parse_robust_loss(std::string_view name) {
                     "robust loss '{}': unknown (known: none, huber, cauchy)", name);
 }
 
-Result<FitData> make_fit_data(const SampleSet& samples) {
-  if (!samples.has_brdf)
-    return make_error(ErrorCode::kInvalidArgument, "{}: no brdf column to fit", samples.origin);
-  FitData d;
-  const std::size_t n = samples.size();
-  d.wi.reserve(n);
-  d.wo.reserve(n);
-  d.f.reserve(n);
-  if (samples.has_sigma) d.sigma.reserve(n);
-  if (samples.has_weight) d.weight.reserve(n);
-  for (const Sample& s : samples.samples) {
-    d.wi.push_back(direction_from_angles_deg(s.theta_i_deg, s.phi_i_deg));
-    d.wo.push_back(direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg));
-    d.f.push_back(s.brdf);
-    if (samples.has_sigma) d.sigma.push_back(s.sigma);
-    if (samples.has_weight) d.weight.push_back(s.weight);
-  }
-  return d;
-}
-
 Result<void> FitOptions::validate() const {
   auto bad = [](std::string_view name, double v, std::string_view bound) {
     return make_error(ErrorCode::kInvalidArgument, "fit option {} = {}: must be {}", name, v,

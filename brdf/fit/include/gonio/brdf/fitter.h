@@ -50,6 +50,7 @@
 #include <vector>
 
 #include "gonio/brdf/degeneracy.h"
+#include "gonio/brdf/fit_data.h"
 #include "gonio/brdf/model.h"
 #include "gonio/brdf/sample_file.h"
 #include "gonio/brdf/shading_frame.h"
@@ -69,18 +70,6 @@ std::string_view to_string(FitLoss loss);
 std::string_view to_string(RobustLoss loss);
 Result<FitLoss> parse_fit_loss(std::string_view name);        // "log", "relative", "cosine"
 Result<RobustLoss> parse_robust_loss(std::string_view name);  // "none", "huber", "cauchy"
-
-// The samples as the fitter uses them: unit directions in the sample frame.
-struct FitData {
-  std::vector<Vec3<double>> wi, wo;
-  std::vector<double> f;       // sr⁻¹
-  std::vector<double> sigma;   // empty when not given
-  std::vector<double> weight;  // empty: all 1
-  std::size_t size() const { return f.size(); }
-};
-
-// From a sample file's rows (which the reader has validated); the error names the origin.
-Result<FitData> make_fit_data(const SampleSet& samples);
 
 struct FitOptions {
   FitLoss loss = FitLoss::kLog;
