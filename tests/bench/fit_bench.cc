@@ -212,8 +212,9 @@ struct Row {
 struct CsvRow {
   Material material;
   std::size_t n = 0;
-  Outcome gonio;
+  Outcome gonio;  // the fastest of the runs
   Outcome scipy;
+  double gonio_spread = 1, scipy_spread = 1;  // slowest / fastest wall time of the runs
 };
 
 // A --model auto row: the choice, and gonio-fit with the true model on the same file.
@@ -454,6 +455,7 @@ struct MainTable {
   std::vector<AutoRow> autos;
   std::vector<std::string> checks, floors;
   double gonio_fit_startup_s = 0;
+  int csv_runs = 1;  // runs of each side per CsvRow
   int failures = 0;
 };
 
@@ -498,12 +500,28 @@ Result<void> csv_row(const FitBenchConfig& c, const std::string& csv_path, const
                      const Material& m, std::size_t n, const SampleSetPair& samples,
                      MainTable& out) {
   GONIO_TRY(write_sample_csv(csv_path, samples.fit));
-  CsvRow row{m, n, run_gonio_fit(c, csv_path, m.model, samples, out.gonio_fit_startup_s), {}};
-  out.failures += failures(row.gonio);
-  if (c.scipy) {
-    row.scipy = run_scipy(c, csv_path, model, samples, true);
-    out.failures += failures(row.scipy);
+  CsvRow row{m, n, {}, {}};
+  // The fastest run of each side, the runs taken in turn so that both see the same machine;
+  // a failed run is the row's outcome.
+  auto keep = [](Outcome run, Outcome* best, double* slowest) {
+    if (!best->ran && !best->error.empty()) return;  // an earlier run failed
+    if (!run.ran) {
+      *best = std::move(run);
+      return;
+    }
+    *slowest = std::max(*slowest, run.wall_s);
+    if (!best->ran || run.wall_s < best->wall_s) *best = std::move(run);
+  };
+  double gonio_slowest = 0, scipy_slowest = 0;
+  for (int k = 0; k < std::max(1, c.csv_runs); ++k) {
+    keep(run_gonio_fit(c, csv_path, m.model, samples, out.gonio_fit_startup_s), &row.gonio,
+         &gonio_slowest);
+    if (c.scipy) keep(run_scipy(c, csv_path, model, samples, true), &row.scipy, &scipy_slowest);
   }
+  if (row.gonio.ran && row.gonio.wall_s > 0) row.gonio_spread = gonio_slowest / row.gonio.wall_s;
+  if (row.scipy.ran && row.scipy.wall_s > 0) row.scipy_spread = scipy_slowest / row.scipy.wall_s;
+  out.failures += failures(row.gonio);
+  if (c.scipy) out.failures += failures(row.scipy);
   out.csv.push_back(std::move(row));
   return {};
 }
@@ -538,6 +556,7 @@ Result<MainTable> main_section(const FitBenchConfig& c, const std::string& data_
   if (c.binary) main_table_header(r);
   const std::string csv_path = data_path + ".csv";
   if (c.csv) out.gonio_fit_startup_s = gonio_fit_startup(c);
+  out.csv_runs = std::max(1, c.csv_runs);
   // --quick with --materials: the chosen materials at the quick sizes, not only the first.
   for (const Material& m : main_materials(c.quick && c.materials.empty())) {
     if (!selected(c, m)) continue;
@@ -571,14 +590,15 @@ std::string csv_table_line(const CsvRow& row) {
   const std::string head =
       fmt::format("| {} | {} | {} |", row.material.label, row.material.model, fmt_n(row.n));
   if (!g.ran || !s.ran)
-    return fmt::format("{} failed: {} {} |||||||||||", head, g.ran ? "" : "gonio-fit: " + g.error,
+    return fmt::format("{} failed: {} {} ||||||||||||", head, g.ran ? "" : "gonio-fit: " + g.error,
                        s.ran ? "" : "scipy: " + s.error);
   return fmt::format(
       "{} {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3g} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.3g} "
-      "| {:.1f} | {:.1f} | {:.4f} | {} |",
+      "| {:.1f} | {:.1f} | {:.4f} | {:.2f} / {:.2f} | {} |",
       head, g.wall_s, g.cpu_s, g.fit_s, g.read_s, g.err.log_rmse, s.wall_s, s.cpu_s, s.read_s,
       s.fit_s, s.err.log_rmse, ratio(s.wall_s, g.wall_s), ratio(s.cpu_s, g.cpu_s),
-      ratio(g.err.log_rmse, s.err.log_rmse), csv_goal_met(row) ? "yes" : "**no**");
+      ratio(g.err.log_rmse, s.err.log_rmse), row.gonio_spread, row.scipy_spread,
+      csv_goal_met(row) ? "yes" : "**no**");
 }
 
 // Section 1b: the sample-file rows, the table the speed goal is judged on.
@@ -591,14 +611,18 @@ void csv_section(const MainTable& t, Report& r) {
       "s = wall - fit - start-up (the read and writing the result), with gonio-fit's start-up "
       "alone (`gonio-fit --help`, best of 5) {:.3f} s; scipy: the script reading the CSV with "
       "numpy.loadtxt (read s, the angles to vectors included), fit s = start + least_squares. "
+      "Each side ran {} times, in turn; the table has the fastest run of each, and the spread "
+      "column the slowest run's wall time over the fastest's (gonio / scipy). "
       "Goal: scipy wall / gonio wall >= 5 at gonio error / scipy error <= 1.01.",
-      t.gonio_fit_startup_s));
+      t.gonio_fit_startup_s, t.csv_runs));
   r.line("");
   r.line(
       "| material | model | n | gonio wall s | gonio CPU s | gonio fit s | gonio read s | gonio "
       "log-RMSE | scipy wall s | scipy CPU s | scipy read s | scipy fit s | scipy log-RMSE | "
-      "scipy wall / gonio wall | scipy CPU / gonio CPU | gonio error / scipy error | goal met |");
-  r.line("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+      "scipy wall / gonio wall | scipy CPU / gonio CPU | gonio error / scipy error | spread | "
+      "goal met |");
+  r.line(
+      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
   for (const CsvRow& row : t.csv)
     r.line(csv_table_line(row));
 }

@@ -32,6 +32,10 @@ struct FitBenchConfig {
   bool all_settings = true;  // false: only gonio's defaults at every size (no variants)
   bool binary = true;        // the binary-file rows (the fit alone, the --fit-one child)
   bool csv = true;           // the sample-file rows: gonio-fit and scipy each read the CSV
+  // Each sample-file row runs gonio-fit and the script this many times, in turn, and keeps each
+  // one's fastest run: on this project's virtual machines the same process's wall time moved by
+  // up to 40 % from one run to the next, more than the differences the goal is about.
+  int csv_runs = 3;
   // `gonio-fit --model auto` on a sample file of auto_size samples of each of these materials
   // (by label); empty: no such table.
   std::vector<std::string> auto_materials = {"plastic-ggx-schlick", "brushed-ggx-aniso"};

@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
                "only gonio's default settings, no variants at 10^5 and up");
   app.add_flag("!--no-binary", config.binary, "skip the binary-file rows (the fit alone)");
   app.add_flag("!--no-csv", config.csv, "skip the sample-file rows (gonio-fit on a CSV)");
+  app.add_option("--csv-runs", config.csv_runs,
+                 "runs of each side per sample-file row, in turn; the fastest of each is kept")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   app.add_option("--auto-materials", config.auto_materials,
                  "materials (labels) for the --model auto table; 'none': no table")
       ->capture_default_str();
