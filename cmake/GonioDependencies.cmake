@@ -17,8 +17,11 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.37)
 # The daemon's HTTP server and gonioctl's client (header plus library, Debian's libcpp-httplib-dev).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 find_package(pugixml REQUIRED)
-# PNG files (common/src/png.cc).
+# PNG files (common/src/png.cc: libpng; zlib for the test's own PNG reader).
+find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
+# SHA-256 of frame files and plans (common/src/sha256.cc).
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle>=3.7)
 
 # OpenCV from Debian's split packages, which ship neither OpenCVConfig.cmake nor opencv4.pc
 # (both come with the libopencv-dev meta package): one imported target per module,

@@ -30,8 +30,9 @@ run_packages=(
   libmodbus-dev libserialport-dev libceres-dev libeigen3-dev libusb-1.0-0-dev
   # OpenCV's split packages (the libopencv-dev meta package pulls contrib, dnn, highgui...)
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
-  # GenICam XML and its zipped form; zlib for the PNG files (common/png.h)
-  libpugixml-dev libzip-dev zlib1g-dev
+  # GenICam XML and its zipped form; libpng for the PNG files (common/png.h) and zlib;
+  # Nettle's SHA-256
+  libpugixml-dev libzip-dev libpng-dev zlib1g-dev nettle-dev
   # the durable store (SQLite)
   libsqlite3-dev
   # the daemon's HTTP API (server and client)

@@ -1,49 +1,95 @@
 #include "gonio/common/png.h"
 
-#include <zlib.h>
+#include <png.h>
 
-#include <cstring>
+#include <bit>
+#include <new>
+#include <string>
 
 namespace gonio {
 namespace {
 
-void put32(std::vector<std::uint8_t>* out, std::uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8)
-    out->push_back(static_cast<std::uint8_t>((v >> shift) & 0xffU));
+// libpng's reports (png_create_write_struct's error and warning functions): an error ends the
+// write through png_longjmp to encode_with_libpng's setjmp; a warning (a keyword libpng
+// refuses, say) is kept and fails the write too, as nothing may be left out silently.
+struct Report {
+  std::string message;
+  bool failed = false;
+};
+
+void on_error(png_structp png, png_const_charp message) {
+  auto* r = static_cast<Report*>(png_get_error_ptr(png));
+  r->message = message;
+  r->failed = true;
+  png_longjmp(png, 1);
 }
 
-void put_chunk(std::vector<std::uint8_t>* out, const char* type,
-               const std::vector<std::uint8_t>& data) {
-  put32(out, static_cast<std::uint32_t>(data.size()));
-  const std::size_t start = out->size();
-  out->insert(out->end(), type, type + 4);
-  out->insert(out->end(), data.begin(), data.end());
-  const uLong crc = crc32(0L, out->data() + start, static_cast<uInt>(out->size() - start));
-  put32(out, static_cast<std::uint32_t>(crc));
+void on_warning(png_structp png, png_const_charp message) {
+  auto* r = static_cast<Report*>(png_get_error_ptr(png));
+  if (!r->failed) r->message = message;
+  r->failed = true;
 }
 
-// The scanlines, each after its filter type byte 0, 16-bit samples big-endian.
-std::vector<std::uint8_t> scanlines(const PngImage& im) {
-  const std::size_t samples =
-      static_cast<std::size_t>(im.width) * static_cast<std::size_t>(im.channels);
-  const std::size_t row_bytes = samples * static_cast<std::size_t>(im.bit_depth / 8);
-  std::vector<std::uint8_t> raw(static_cast<std::size_t>(im.height) * (row_bytes + 1));
-  std::uint8_t* out = raw.data();
-  for (int y = 0; y < im.height; ++y) {
-    *out++ = 0;
-    const void* row = im.row(y);
-    if (im.bit_depth == 8) {
-      std::memcpy(out, row, row_bytes);
-      out += row_bytes;
-      continue;
-    }
-    const auto* p = static_cast<const std::uint16_t*>(row);
-    for (std::size_t k = 0; k < samples; ++k) {
-      *out++ = static_cast<std::uint8_t>(p[k] >> 8);
-      *out++ = static_cast<std::uint8_t>(p[k] & 0xffU);
-    }
+void on_write(png_structp png, png_bytep data, png_size_t size) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(png));
+  // No exception may cross libpng's C frames, and png_error's longjmp may not leave a handler.
+  bool stored = true;
+  try {
+    out->insert(out->end(), data, data + size);
+  } catch (const std::bad_alloc&) {
+    stored = false;
   }
-  return raw;
+  if (!stored) png_error(png, "out of memory");
+}
+
+void on_flush(png_structp /*png*/) {}
+
+// The file into *out through libpng; false with *report's message when libpng failed. Its
+// errors come back by longjmp to the setjmp below, so nothing with a destructor lives in this
+// function across the calls that may jump (the vector and the report are the caller's).
+bool encode_with_libpng(const PngImage& im, const PngOptions& o, std::vector<std::uint8_t>* out,
+                        Report* report) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, report, on_error, on_warning);
+  if (png == nullptr) {
+    report->message = "libpng could not start a write";
+    return false;
+  }
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr) {
+    png_destroy_write_struct(&png, nullptr);
+    report->message = "libpng could not start a write";
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_set_write_fn(png, out, on_write, on_flush);
+  png_set_compression_level(png, o.zlib_level);
+  // Filter 0 (none) on every row: the frames are sensor noise, which the filters do not
+  // compress better, and the sweep waits for their writing.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+  const int colour = im.channels == 1   ? PNG_COLOR_TYPE_GRAY
+                     : im.channels == 3 ? PNG_COLOR_TYPE_RGB
+                                        : PNG_COLOR_TYPE_RGB_ALPHA;
+  png_set_IHDR(png, info, static_cast<png_uint_32>(im.width), static_cast<png_uint_32>(im.height),
+               im.bit_depth, colour, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE,
+               PNG_FILTER_TYPE_BASE);
+  png_text text{};
+  if (!o.text_keyword.empty()) {
+    text.compression = PNG_TEXT_COMPRESSION_NONE;
+    text.key = const_cast<char*>(o.text_keyword.c_str());
+    text.text = const_cast<char*>(o.text.c_str());
+    text.text_length = o.text.size();
+    png_set_text(png, info, &text, 1);
+  }
+  png_write_info(png, info);
+  if (im.bit_depth == 16 && std::endian::native == std::endian::little) png_set_swap(png);
+  for (int y = 0; y < im.height; ++y)
+    png_write_row(png, static_cast<png_const_bytep>(im.row(y)));
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return !report->failed;
 }
 
 Result<void> check(const PngImage& im, const PngOptions& o) {
@@ -67,29 +113,10 @@ Result<void> check(const PngImage& im, const PngOptions& o) {
 
 Result<std::vector<std::uint8_t>> encode_png(const PngImage& im, const PngOptions& o) {
   GONIO_TRY(check(im, o));
-  const std::vector<std::uint8_t> raw = scanlines(im);
-  uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
-  std::vector<std::uint8_t> packed(packed_size);
-  if (compress2(packed.data(), &packed_size, raw.data(), static_cast<uLong>(raw.size()),
-                o.zlib_level) != Z_OK)
-    return make_error(ErrorCode::kInternal, "PNG: zlib could not compress {} bytes", raw.size());
-  packed.resize(packed_size);
-
-  std::vector<std::uint8_t> header;
-  put32(&header, static_cast<std::uint32_t>(im.width));
-  put32(&header, static_cast<std::uint32_t>(im.height));
-  const std::uint8_t colour = im.channels == 1 ? 0 : im.channels == 3 ? 2 : 6;
-  header.insert(header.end(), {static_cast<std::uint8_t>(im.bit_depth), colour, 0, 0, 0});
-  std::vector<std::uint8_t> file = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  put_chunk(&file, "IHDR", header);
-  if (!o.text_keyword.empty()) {
-    std::vector<std::uint8_t> text(o.text_keyword.begin(), o.text_keyword.end());
-    text.push_back(0);
-    text.insert(text.end(), o.text.begin(), o.text.end());
-    put_chunk(&file, "tEXt", text);
-  }
-  put_chunk(&file, "IDAT", packed);
-  put_chunk(&file, "IEND", {});
+  std::vector<std::uint8_t> file;
+  Report report;
+  if (!encode_with_libpng(im, o, &file, &report))
+    return make_error(ErrorCode::kInternal, "PNG: libpng: {}", report.message);
   return file;
 }
 

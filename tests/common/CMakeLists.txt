@@ -1,6 +1,7 @@
 gonio_add_test(common_toml_reader_test SOURCES toml_reader_test.cc LABEL unit DEPS gonio::common)
 gonio_add_test(common_sha256_test SOURCES sha256_test.cc LABEL unit DEPS gonio::common)
 gonio_add_test(common_logfmt_test SOURCES logfmt_test.cc LABEL unit DEPS gonio::common)
-# PNG encoding, decoded by OpenCV's imgcodecs (libpng) as the independent reader.
+# PNG encoding (libpng), read back by the test's own reader of the specification (zlib) and
+# by OpenCV's imgcodecs.
 gonio_add_test(common_png_test SOURCES png_test.cc LABEL unit
                DEPS gonio::common OpenCV::imgcodecs ZLIB::ZLIB)

@@ -1,14 +1,13 @@
-// PNG encoding with zlib alone, for the store's raw frames (16-bit grey), the fit plots (8-bit
-// RGB) and the engine's frame previews. OpenCV's imgcodecs would do it, but in Debian it loads
-// GDAL, GDCM, Poppler, HDF5 and some 120 more shared libraries into every program that links
-// it (a tenth of a second of each gonio-fit start on the project's machine).
+// PNG encoding through libpng (Debian's libpng-dev), for the store's raw frames (16-bit grey),
+// the fit plots (8-bit RGB) and the engine's frame previews. Not through OpenCV's imgcodecs:
+// in Debian it loads GDAL, GDCM, Poppler, HDF5 and some 120 more shared libraries into every
+// program that links it (a tenth of a second of each gonio-fit start on the project's machine).
 //
-// The file as the PNG specification has it (W3C, Portable Network Graphics, 2nd ed., 2003;
-// RFC 2083): the 8-byte signature, then chunks of a 4-byte big-endian length, a 4-byte type,
-// the data and the CRC-32 (ISO 3309) of type and data: IHDR (width, height, bit depth 8 or
-// 16, colour type 0 grey, 2 RGB or 6 RGBA, compression 0, filter 0, interlace 0), an optional
-// tEXt (keyword, NUL, text), one IDAT holding the zlib stream of the scanlines, each led by
-// its filter type byte (0: none), 16-bit samples most significant byte first, and IEND.
+// The file (W3C, Portable Network Graphics, 2nd ed., 2003): IHDR (bit depth 8 or 16, colour
+// type 0 grey, 2 RGB or 6 RGBA, no interlace), an optional tEXt chunk (png_set_text), the
+// IDAT chunks of the zlib stream of the rows, each with filter type 0 (none: the frames are
+// sensor noise, which the filters do not compress better), and IEND. libpng's warnings (a
+// keyword it refuses) fail the encoding like its errors: nothing is left out silently.
 #pragma once
 
 #include <cstdint>
