@@ -170,11 +170,13 @@ TEST_F(EnginePause, AbortStopsTheRunKeepsWhatWasCommittedAndStartsTheNext) {
 TEST_F(EnginePause, EmergencyStopFaultsUntilResetAndTheRunResumesAfterHoming) {
   auto run = engine->submit(request(grid_plan("estop", 40), "e.toml"));
   ASSERT_TRUE(run);
+  // Stopped once target 0 is committed, in whatever stage of a later target the engine is
+  // (mostly its move): waiting for the move stage of one target, a window of about 90 ms,
+  // missed it once in the sanitiser build on a loaded machine while the run ran to its end.
   ASSERT_TRUE(gonio::testing::wait_until(
       [&] {
         const Status s = engine->status();
-        return s.run && s.run->current && s.run->current->index == 1 &&
-               s.run->current->stage == TargetStage::kMove;
+        return s.run && s.run->current && s.run->current->index >= 1;
       },
       60s, 0ms));
   ASSERT_TRUE(engine->emergency_stop());
