@@ -119,7 +119,11 @@ void CalibrationSet::set_white_reference(const WhiteReference& reference,
   white.constant_sigma = reference.constant_sigma;
   white.pixels = reference.pixels;
   white.reflectance_factor = certificate.reflectance_factor;
-  white.table_file = certificate.table ? certificate.table_file : std::string();
+  white.reflectance_factor_sigma = certificate.table ? 0 : certificate.reflectance_factor_sigma;
+  white.table_file = certificate.table_name();
+  white.table_relative_sigma = certificate.table ? certificate.table_relative_sigma : 0;
+  white.serial = certificate.serial;
+  white.certificate_date = certificate.certificate_date;
   white.joints = std::move(joints);
   if (!white.joints.empty()) {
     // The standard's geometry at its centre, from this set's calibrated chain.
@@ -173,6 +177,7 @@ PipelineCalibration CalibrationSet::to_pipeline() const {
   p.flat_field = flat_field;
   p.instrument_constant = white.constant;
   p.instrument_constant_sigma = white.constant_sigma;
+  p.certificate_relative_sigma = white.certificate_relative_sigma();
   p.prnu_rms = sensor_calibration.prnu_rms.value;
   p.relative = false;
   p.id = id.empty() ? compute_id() : id;
@@ -225,6 +230,8 @@ Result<RunCalibration> load_for_run(const std::string& path, const RunCalibratio
   r.calibration = set->to_pipeline();
   r.sensor = set->sensor();
   r.id = set->id;
+  r.white_standard = set->white.describe_certificate();
+  r.white = set->white;
   return r;
 }
 

@@ -3,6 +3,7 @@
 // beside the file, and the content that the id hashes.
 #include "calibration_set_json.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -60,6 +61,7 @@ class ObjectReader {
     }
     return {};
   }
+  bool has(std::string_view key) const { return j_.contains(key); }
   Result<const json*> member(std::string_view key) const {
     const auto it = j_.find(key);
     if (it == j_.end()) return fail(key, "missing");
@@ -150,6 +152,17 @@ class ObjectReader {
   std::string origin_;
   std::string path_;
 };
+
+// The certificate's stated parts only (CalibrationSet::White): a file written before the others
+// existed reads back with the same id.
+json certificate_json(const CalibrationSet::White& w) {
+  json c = {{"reflectance_factor", w.reflectance_factor}, {"table_file", w.table_file}};
+  if (w.reflectance_factor_sigma > 0) c["reflectance_factor_sigma"] = w.reflectance_factor_sigma;
+  if (w.table_relative_sigma > 0) c["table_relative_sigma"] = w.table_relative_sigma;
+  if (!w.serial.empty()) c["serial"] = w.serial;
+  if (!w.certificate_date.empty()) c["certificate_date"] = w.certificate_date;
+  return c;
+}
 
 json joints_json(const Joints& j) {
   return {{"light_deg", j.light_deg},
@@ -570,13 +583,39 @@ Result<void> white_from(const ObjectReader& top, const std::string& origin, Cali
   s.white.constant_sigma = constant_sigma;
   s.white.pixels = std::size_t(pixels);
   GONIO_GET(cert, white.object("certificate"));
-  GONIO_TRY(cert.only({"reflectance_factor", "table_file"}));
+  GONIO_TRY(cert.only({"reflectance_factor", "reflectance_factor_sigma", "table_file",
+                       "table_relative_sigma", "serial", "certificate_date"}));
   GONIO_GET(r, cert.number("reflectance_factor"));
   if (!(r > 0 && r <= 1.2))
     return cert.fail("reflectance_factor", fmt::format("{} not in (0, 1.2]", r));
   GONIO_GET(table_file, cert.string("table_file"));
   s.white.reflectance_factor = r;
   s.white.table_file = table_file;
+  // Stated parts of the certificate (absent from files written before they existed).
+  if (cert.has("reflectance_factor_sigma")) {
+    GONIO_GET(u, cert.non_negative("reflectance_factor_sigma"));
+    if (!(u <= 0.5 * r))
+      return cert.fail("reflectance_factor_sigma", fmt::format("{} is over half of R", u));
+    s.white.reflectance_factor_sigma = u;
+  }
+  if (cert.has("table_relative_sigma")) {
+    GONIO_GET(u, cert.non_negative("table_relative_sigma"));
+    if (!(u <= 0.5)) return cert.fail("table_relative_sigma", fmt::format("{} is over 0.5", u));
+    s.white.table_relative_sigma = u;
+  }
+  if (cert.has("serial")) {
+    GONIO_GET(serial, cert.string("serial"));
+    if (serial.size() > 64 || std::any_of(serial.begin(), serial.end(), [](char c) {
+          return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+        }))
+      return cert.fail("serial", "must be at most 64 printable characters");
+    s.white.serial = serial;
+  }
+  if (cert.has("certificate_date")) {
+    GONIO_GET(date, cert.string("certificate_date"));
+    if (auto d = check_iso_date(date); !d) return cert.fail("certificate_date", d.error().message);
+    s.white.certificate_date = date;
+  }
   return white_geometry_from(white, origin, s);
 }
 
@@ -644,8 +683,7 @@ json CalibrationSet::content() const {
        {{"constant", white.constant},
         {"constant_sigma", white.constant_sigma},
         {"pixels", white.pixels},
-        {"certificate",
-         {{"reflectance_factor", white.reflectance_factor}, {"table_file", white.table_file}}},
+        {"certificate", certificate_json(white)},
         {"geometry",
          {{"theta_i_deg", white.theta_i_deg},
           {"theta_o_deg", white.theta_o_deg},

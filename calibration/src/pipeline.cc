@@ -75,7 +75,8 @@ PixelRules pixel_rules(const PipelineOptions& o, const PipelineCalibration& cali
   p.inner = p.half - 1e-3 * o.edge_margin_mm;
   p.cos_limit = std::cos(o.grazing_limit_deg * std::numbers::pi / 180.0);
   p.inv_c = 1.0 / calibration.instrument_constant;
-  p.rel_sigma_c = calibration.instrument_constant_sigma * p.inv_c;
+  p.rel_sigma_c = std::hypot(calibration.instrument_constant_sigma * p.inv_c,
+                             calibration.certificate_relative_sigma);
   p.prnu2 = calibration.prnu_rms * calibration.prnu_rms;
   return p;
 }
@@ -272,6 +273,11 @@ Result<void> PipelineCalibration::validate() const {
     return make_error(ErrorCode::kInvalidArgument,
                       "pipeline calibration: instrument constant σ {} must be >= 0",
                       instrument_constant_sigma);
+  }
+  if (!(certificate_relative_sigma >= 0) || !(certificate_relative_sigma <= 0.5)) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "pipeline calibration: the certificate's relative σ {} must be in [0, 0.5]",
+                      certificate_relative_sigma);
   }
   return {};
 }

@@ -375,11 +375,58 @@ double CertifiedTable::eval(const Vec3d& wi, const Vec3d& wo, bool* clamped) con
   return sum;
 }
 
+Result<void> check_iso_date(std::string_view text) {
+  const auto digits = [&](std::size_t at, std::size_t n, int& out) {
+    out = 0;
+    for (std::size_t k = at; k < at + n; ++k) {
+      if (text[k] < '0' || text[k] > '9') return false;
+      out = out * 10 + (text[k] - '0');
+    }
+    return true;
+  };
+  int year = 0, month = 0, day = 0;
+  if (text.size() != 10 || text[4] != '-' || text[7] != '-' || !digits(0, 4, year) ||
+      !digits(5, 2, month) || !digits(8, 2, day)) {
+    return make_error(ErrorCode::kInvalidArgument, "\"{}\" is not a date YYYY-MM-DD", text);
+  }
+  const bool leap = (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
+  constexpr std::array<int, 12> kDays = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  if (month < 1 || month > 12 || day < 1 ||
+      day > kDays[std::size_t(month - 1)] + (month == 2 && leap ? 1 : 0)) {
+    return make_error(ErrorCode::kInvalidArgument, "\"{}\": no such day", text);
+  }
+  return {};
+}
+
 Result<void> WhiteCertificate::validate() const {
-  if (!std::isfinite(reflectance_factor) || reflectance_factor <= 0 || reflectance_factor > 1.2) {
-    return make_error(ErrorCode::kInvalidArgument,
-                      "white reference: reflectance factor R(0°/45°) = {} must be in (0, 1.2]",
-                      reflectance_factor);
+  const auto bad = [](std::string_view what, const auto& value, std::string_view bound) {
+    return make_error(ErrorCode::kInvalidArgument, "white standard's certificate: {} = {}: {}",
+                      what, value, bound);
+  };
+  if (!std::isfinite(reflectance_factor) || reflectance_factor <= 0 || reflectance_factor > 1.2)
+    return bad("reflectance factor R(0°/45°)", reflectance_factor, "must be in (0, 1.2]");
+  if (!std::isfinite(reflectance_factor_sigma) || reflectance_factor_sigma < 0 ||
+      reflectance_factor_sigma > 0.5 * reflectance_factor) {
+    return bad("reflectance_factor_sigma", reflectance_factor_sigma,
+               fmt::format("must be in [0, {}] (half of R; a standard uncertainty, k = 1)",
+                           0.5 * reflectance_factor));
+  }
+  if (!std::isfinite(table_relative_sigma) || table_relative_sigma < 0 ||
+      table_relative_sigma > 0.5)
+    return bad("table_relative_sigma", table_relative_sigma, "must be in [0, 0.5]");
+  if (table_relative_sigma > 0 && !table)
+    return bad("table_relative_sigma", table_relative_sigma, "given without a certified table");
+  if (reflectance_factor_sigma > 0 && table)
+    return bad("reflectance_factor_sigma", reflectance_factor_sigma,
+               "given with a certified table (which replaces R: give table_relative_sigma)");
+  if (serial.size() > 64 || std::any_of(serial.begin(), serial.end(), [](char c) {
+        return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+      }))
+    return bad("serial", fmt::format("\"{}\"", serial), "must be at most 64 printable characters");
+  if (!certificate_date.empty()) {
+    if (auto d = check_iso_date(certificate_date); !d)
+      return make_error(ErrorCode::kInvalidArgument,
+                        "white standard's certificate: certificate_date {}", d.error().message);
   }
   return {};
 }
@@ -388,6 +435,39 @@ double WhiteCertificate::eval(const Vec3d& wi, const Vec3d& wo, bool* clamped) c
   if (table) return table->eval(wi, wo, clamped);
   if (clamped) *clamped = false;
   return reflectance_factor / std::numbers::pi;
+}
+
+double WhiteCertificate::relative_sigma() const {
+  return table ? table_relative_sigma : reflectance_factor_sigma / reflectance_factor;
+}
+
+std::string describe_certificate(double reflectance_factor, double reflectance_factor_sigma,
+                                 std::string_view table_file, double table_relative_sigma,
+                                 std::string_view serial, std::string_view certificate_date) {
+  const double u = table_file.empty() ? reflectance_factor_sigma : table_relative_sigma;
+  std::string s = !table_file.empty() ? fmt::format("certified table {}", table_file)
+                                      : fmt::format("R(0°/45°) = {:.6g}", reflectance_factor);
+  if (u == 0)
+    s += ", uncertainty not stated";
+  else if (table_file.empty())
+    s += fmt::format(" ± {:.3g} (k = 1)", u);
+  else
+    s += fmt::format(" (± {:.3g} %, k = 1)", 100 * u);
+  s += serial.empty() ? ", serial not stated" : fmt::format(", serial {}", serial);
+  s += certificate_date.empty() ? ", certificate date not stated"
+                                : fmt::format(", certificate of {}", certificate_date);
+  return s;
+}
+
+std::string WhiteCertificate::table_name() const {
+  if (!table) return {};
+  if (!table_file.empty()) return table_file;
+  return table->origin().empty() ? std::string("certified table") : table->origin();
+}
+
+std::string WhiteCertificate::describe() const {
+  return describe_certificate(reflectance_factor, reflectance_factor_sigma, table_name(),
+                              table_relative_sigma, serial, certificate_date);
 }
 
 Result<void> WhiteReferenceOptions::validate() const {

@@ -121,6 +121,83 @@ TEST(CalibrationSet, TakesTheWhiteReference) {
   EXPECT_EQ(p.id, s.compute_id());
 }
 
+TEST(CalibrationSet, RecordsTheCertificateAndAddsItsUncertaintyToTheSystematicSigma) {
+  gonio::testing::TempDir dir;
+  CalibrationSet s = example();
+  // Nothing stated: the file has only the keys it always had, so that a file written before
+  // the others existed keeps its id.
+  EXPECT_EQ(s.content()["white_reference"]["certificate"],
+            (nlohmann::json{{"reflectance_factor", s.white.reflectance_factor},
+                            {"table_file", s.white.table_file}}));
+  WhiteReference w;
+  w.constant = 3e8;
+  w.constant_sigma = 3e8 * 4e-4;
+  w.pixels = 1000;
+  WhiteCertificate cert;
+  cert.reflectance_factor = 0.95;
+  cert.reflectance_factor_sigma = 0.95 * 3e-3;
+  cert.serial = "SRS-95-0417";
+  cert.certificate_date = "2026-03-01";
+  s.set_white_reference(w, cert, {{0, -45, 0, 0}});
+  EXPECT_NEAR(s.white.certificate_relative_sigma(), 3e-3, 1e-15);
+  const PipelineCalibration p = s.to_pipeline();
+  EXPECT_EQ(p.instrument_constant_sigma, w.constant_sigma);  // the measurement's alone
+  EXPECT_NEAR(p.certificate_relative_sigma, 3e-3, 1e-15);
+  ASSERT_TRUE(s.save(dir.file("cal.json")));
+  auto back = CalibrationSet::load(dir.file("cal.json"));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->id, s.id);
+  EXPECT_EQ(back->white.reflectance_factor, 0.95);
+  EXPECT_EQ(back->white.reflectance_factor_sigma, 0.95 * 3e-3);
+  EXPECT_EQ(back->white.serial, "SRS-95-0417");
+  EXPECT_EQ(back->white.certificate_date, "2026-03-01");
+  EXPECT_EQ(back->white.describe_certificate(), cert.describe());
+
+  // A run records the certificate in one line.
+  RunCalibrationOptions o;
+  o.instrument_name = s.instrument_name;
+  o.now = *parse_utc("2026-12-02T08:00:00Z");  // a day after example()'s
+  auto run = load_for_run(dir.file("cal.json"), o);
+  ASSERT_TRUE(run) << run.error().message;
+  EXPECT_EQ(run->white_standard, cert.describe());
+  EXPECT_NEAR(run->calibration.certificate_relative_sigma, 3e-3, 1e-15);
+
+  // A certified table: its file and relative uncertainty; R's σ is not carried.
+  brdf::SampleSet nodes;
+  nodes.origin = "srs95.csv";
+  nodes.has_brdf = true;
+  for (double to : {30.0, 60.0}) {
+    brdf::Sample node;
+    node.theta_o_deg = to;
+    node.brdf = 0.3;
+    nodes.samples.push_back(node);
+  }
+  auto table = CertifiedTable::from_samples(nodes);
+  ASSERT_TRUE(table) << table.error().message;
+  cert.table = *table;
+  cert.reflectance_factor_sigma = 0;
+  cert.table_relative_sigma = 5e-3;
+  s.set_white_reference(w, cert, {{0, -45, 0, 0}});
+  EXPECT_EQ(s.white.table_file, "srs95.csv");
+  EXPECT_EQ(s.white.reflectance_factor_sigma, 0);
+  EXPECT_EQ(s.to_pipeline().certificate_relative_sigma, 5e-3);
+
+  // Edited by hand: every key checked.
+  nlohmann::json j = s.to_json();
+  j["white_reference"]["certificate"]["certificate_date"] = "2026-02-30";
+  auto bad = CalibrationSet::from_json(j, "cal.json");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("white_reference.certificate.certificate_date"),
+            std::string::npos)
+      << bad.error().message;
+  j = s.to_json();
+  j["white_reference"]["certificate"]["table_relative_sigma"] = -0.1;
+  bad = CalibrationSet::from_json(j, "cal.json");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("table_relative_sigma: -0.1 must be >= 0"), std::string::npos)
+      << bad.error().message;
+}
+
 void expect_same(const Measured& a, const Measured& b, const char* what) {
   EXPECT_EQ(a.value, b.value) << what;
   EXPECT_EQ(a.standard_error, b.standard_error) << what;

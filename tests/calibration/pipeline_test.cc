@@ -101,6 +101,38 @@ TEST(Pipeline, ZScoresWithNoiseHaveUnitSpread) {
   EXPECT_GT(rel_sys, 0);
 }
 
+// The white standard's certified uncertainty is a scale error of every sample: it adds to σ_sys
+// in quadrature with σ_C/C and leaves f_r and the statistical σ as they were.
+TEST(Pipeline, TheCertificatesUncertaintyEntersTheSystematicSigmaOnly) {
+  const Instrument inst;
+  PipelineCalibration cal = inst.calibrate(true);
+  CalibrationRig rig(inst.options, *sim::Material::lambertian(0.5));
+  const Joints j = moderate_poses().front();
+  const LinearImage image = linear_from_frame(rig, j, kSampleRoi, 7);
+  auto without = process(image, j, cal);
+  cal.certificate_relative_sigma = 2.5e-3;
+  auto with = process(image, j, cal);
+  ASSERT_TRUE(without && with);
+  ASSERT_EQ(without->size(), with->size());
+  const double rel_c = cal.instrument_constant_sigma / cal.instrument_constant;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < with->size(); ++k) {
+    const PatchSample &a = (*without)[k], &b = (*with)[k];
+    EXPECT_EQ(a.brdf, b.brdf);
+    EXPECT_EQ(a.sigma, b.sigma);
+    if (a.pixels == 0) continue;
+    EXPECT_NEAR(a.sigma_sys / a.brdf, rel_c, 1e-12);
+    EXPECT_NEAR(b.sigma_sys / b.brdf, std::hypot(rel_c, 2.5e-3), 1e-12);
+    ++n;
+  }
+  EXPECT_GT(n, 100u);
+  cal.certificate_relative_sigma = -1e-3;
+  auto refused = Pipeline::create(cal);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("certificate's relative σ -0.001"), std::string::npos)
+      << refused.error().message;
+}
+
 TEST(Pipeline, GlossyAgainstTheTruthAveragedOverEachBin) {
   const Instrument inst;
   const PipelineCalibration cal = inst.calibrate(false);

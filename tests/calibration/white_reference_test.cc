@@ -201,5 +201,75 @@ TEST(WhiteReference, ErrorsNameTheFrame) {
   EXPECT_NE(c.error().message.find("R(0°/45°) = -1"), std::string::npos);
 }
 
+TEST(WhiteCertificate, ChecksEachFieldAndStatesItsUncertainty) {
+  WhiteCertificate c;
+  EXPECT_TRUE(c.validate());
+  EXPECT_EQ(c.relative_sigma(), 0);
+  EXPECT_EQ(c.describe(),
+            "R(0°/45°) = 0.99, uncertainty not stated, serial not stated, certificate date not "
+            "stated");
+  c.reflectance_factor = 0.952;
+  c.reflectance_factor_sigma = 0.0024;
+  c.serial = "SRS-95-0417";
+  c.certificate_date = "2026-03-01";
+  ASSERT_TRUE(c.validate());
+  EXPECT_NEAR(c.relative_sigma(), 0.0024 / 0.952, 1e-15);
+  EXPECT_EQ(c.describe(),
+            "R(0°/45°) = 0.952 ± 0.0024 (k = 1), serial SRS-95-0417, certificate of 2026-03-01");
+  EXPECT_TRUE(c.table_name().empty());
+
+  // With a table, its own relative uncertainty; R no longer matters.
+  WhiteCertificate t = c;
+  t.reflectance_factor_sigma = 0;  // a table replaces R, and its uncertainty R's
+  auto table = CertifiedTable::from_samples(lambertian_table(0.95 / std::numbers::pi));
+  ASSERT_TRUE(table) << table.error().message;
+  t.table = *table;
+  t.table_relative_sigma = 0.004;
+  ASSERT_TRUE(t.validate());
+  EXPECT_EQ(t.relative_sigma(), 0.004);
+  EXPECT_EQ(t.table_name(), "certificate.csv");  // its origin, when no file is named
+  t.table_file = "/lab/certs/srs95.csv";
+  EXPECT_EQ(t.describe(),
+            "certified table /lab/certs/srs95.csv (± 0.4 %, k = 1), serial "
+            "SRS-95-0417, certificate of 2026-03-01");
+
+  const auto fails = [](WhiteCertificate w, std::string_view text) {
+    auto v = w.validate();
+    ASSERT_FALSE(v) << text;
+    EXPECT_NE(v.error().message.find(text), std::string::npos) << v.error().message;
+  };
+  WhiteCertificate w = c;
+  w.reflectance_factor_sigma = 0.5;
+  fails(w, "reflectance_factor_sigma = 0.5: must be in [0, 0.476]");
+  w = c;
+  w.reflectance_factor_sigma = std::nan("");
+  fails(w, "reflectance_factor_sigma = nan");
+  w = c;
+  w.table_relative_sigma = 0.01;
+  fails(w, "table_relative_sigma = 0.01: given without a certified table");
+  w = t;
+  w.table_relative_sigma = 0.6;
+  fails(w, "table_relative_sigma = 0.6: must be in [0, 0.5]");
+  w = t;
+  w.reflectance_factor_sigma = 0.003;
+  fails(w, "reflectance_factor_sigma = 0.003: given with a certified table");
+  w = c;
+  w.serial = std::string(65, 'x');
+  fails(w, "serial");
+  w.serial = "SRS\n99";
+  fails(w, "must be at most 64 printable characters");
+  for (const char* date : {"2026-3-01", "2026-13-01", "2026-02-29", "2026/03/01", "26-03-2026x"}) {
+    w = c;
+    w.certificate_date = date;
+    fails(w, "certificate_date");
+  }
+  EXPECT_TRUE(check_iso_date("2024-02-29"));  // a leap year
+  EXPECT_TRUE(check_iso_date("2000-02-29"));
+  EXPECT_FALSE(check_iso_date("1900-02-29"));
+  EXPECT_FALSE(check_iso_date("2026-04-31"));
+  EXPECT_FALSE(check_iso_date("2026-00-10"));
+  EXPECT_FALSE(check_iso_date(""));
+}
+
 }  // namespace
 }  // namespace gonio::calibration

@@ -61,8 +61,26 @@ struct CalibrationSet {
     double constant = 1;
     double constant_sigma = 0;
     std::size_t pixels = 0;
-    double reflectance_factor = 0.99;          // the certificate's R(0°/45°)
-    std::string table_file;                    // the certified table, if one was used
+    // The certificate (WhiteCertificate): R(0°/45°) and its standard uncertainty, or the
+    // certified table's file and relative uncertainty; the standard's serial and the
+    // certificate's date (empty: not stated). The keys not stated are left out of the file,
+    // so a file written before they existed keeps its id.
+    double reflectance_factor = 0.99;
+    double reflectance_factor_sigma = 0;
+    std::string table_file;  // the certified table, if one was used
+    double table_relative_sigma = 0;
+    std::string serial, certificate_date;
+    // σ_R / R, or the table's relative σ.
+    double certificate_relative_sigma() const {
+      return table_file.empty() ? reflectance_factor_sigma / reflectance_factor
+                                : table_relative_sigma;
+    }
+    // As WhiteCertificate::describe() says it.
+    std::string describe_certificate() const {
+      return calibration::describe_certificate(reflectance_factor, reflectance_factor_sigma,
+                                               table_file, table_relative_sigma, serial,
+                                               certificate_date);
+    }
     std::vector<Joints> joints;                // the poses of the standard's frames
     double theta_i_deg = 0, theta_o_deg = 45;  // the nominal geometry at the centre
   } white;
@@ -119,6 +137,8 @@ struct RunCalibration {
   SensorCalibration sensor;  // for the bracket planner and the merge (empty when uncalibrated)
   std::string id;            // the calibration's id, or "uncalibrated"
   std::string note;          // why it is uncalibrated, when it is
+  std::string white_standard;   // the certificate the scale rests on (White::describe_certificate)
+  CalibrationSet::White white;  // the set's white reference record, certificate included
   bool uncalibrated = false;
 };
 

@@ -9,8 +9,9 @@
 // corner; the last row and column of bins may be smaller). Its value is the plain mean of
 // its usable pixels' f_r (unweighted: weights from signal-dependent variances would bias
 // it), σ = sqrt(Σ var(f_r))/n the statistical standard deviation of that mean, and
-// sigma_systematic = f_r σ_C / C the part common to every sample of the run (the
-// instrument constant's standard error), kept apart so that a fit can treat it as the
+// sigma_systematic = f_r sqrt((σ_C / C)² + u_cert²) the part common to every sample of the
+// run (the instrument constant's standard error and the white standard's certified
+// uncertainty, PipelineCalibration), kept apart so that a fit can treat it as the
 // correlated scale error it is. Directions are the normalised means of the usable pixels'
 // ω_i, ω_o (θ, φ in degrees, docs/reference.md §2.2), the point and the image position their means.
 //
@@ -74,7 +75,11 @@ struct PipelineCalibration {
   InstrumentGeometry geometry;
   FlatField flat_field;
   double instrument_constant = 1;        // C of white_reference.h
-  double instrument_constant_sigma = 0;  // its standard error
+  double instrument_constant_sigma = 0;  // its standard error (the measurement's)
+  // The white standard's certificate's relative standard uncertainty (WhiteCertificate::
+  // relative_sigma): a scale error of C that the measurement cannot see. The systematic σ
+  // is f_r · sqrt((σ_C / C)² + certificate_relative_sigma²).
+  double certificate_relative_sigma = 0;
   // The sensor's PRNU (sensor_calibration.h): each pixel's gain differs from the flat field's
   // by this relative rms, a fixed pattern that a patch's mean averages like noise, so it
   // adds (f_r · prnu_rms)² to each pixel's variance.

@@ -58,14 +58,45 @@ class CertifiedTable {
   std::vector<double> values_;                    // [i][o][p]
 };
 
+// What the standard's calibration certificate states. Its uncertainty is a scale error common
+// to every sample measured with the constant C it gives: C ∝ 1/f_r,white, so the relative
+// standard uncertainty of R (or of the table) is C's, and the pipeline adds it to the
+// samples' systematic σ (pipeline.h). It does not enter C's own standard error, which stays
+// the measurement's (a white reference later in a run, against the same standard, compares
+// with that). The defaults are no certificate: R = 0.99 of a nominal 99 % standard, with no
+// uncertainty, serial or date stated.
 struct WhiteCertificate {
   double reflectance_factor = 0.99;     // certified R(0°/45°)
+  double reflectance_factor_sigma = 0;  // its standard uncertainty (k = 1); 0: not stated;
+                                        // not with a table
   std::optional<CertifiedTable> table;  // used instead of R/π when present
   std::string table_file;               // where the table came from, for the record
+  double table_relative_sigma = 0;      // the table's relative standard uncertainty (k = 1)
+  std::string serial;                   // the standard's serial number; empty: not stated
+  std::string certificate_date;         // the certificate's date, "YYYY-MM-DD"; empty: not stated
 
+  // The message names the field, its value and the bound.
   Result<void> validate() const;
   double eval(const Vec3d& wi, const Vec3d& wo, bool* clamped = nullptr) const;
+  // The relative standard uncertainty of f_r,white: of the table when there is one, else
+  // σ_R / R.
+  double relative_sigma() const;
+  // The table's file (or origin) when there is a table; else empty.
+  std::string table_name() const;
+  // One line for logs and reports: "R(0°/45°) = 0.95 ± 0.0025 (k = 1), serial SRS-99-1234,
+  // certificate of 2026-03-01", "certified table cert.csv (± 0.5 %, k = 1), …" or
+  // "R(0°/45°) = 0.99, uncertainty not stated, serial not stated, …".
+  std::string describe() const;
 };
+
+// The line of WhiteCertificate::describe() from its parts (table_file empty: no table); the
+// calibration file's record says it the same way (CalibrationSet::White::describe).
+std::string describe_certificate(double reflectance_factor, double reflectance_factor_sigma,
+                                 std::string_view table_file, double table_relative_sigma,
+                                 std::string_view serial, std::string_view certificate_date);
+
+// "YYYY-MM-DD" with a real month and day (a certificate's date); the error says what is wrong.
+Result<void> check_iso_date(std::string_view text);
 
 // One exposure of the standard: its linear image and the pose it was taken at.
 struct WhiteFrame {
