@@ -123,6 +123,17 @@ Result<std::string> TomlTable::string_or(std::string_view key, std::string fallb
   return string(key);
 }
 
+Result<std::string> TomlTable::date_or(std::string_view key, std::string fallback) const {
+  const toml::node* node = table_->get(key);
+  if (node == nullptr) return fallback;
+  if (const auto* d = node->as_date())
+    return fmt::format("{:04}-{:02}-{:02}", d->get().year, d->get().month, d->get().day);
+  if (!node->is_string())
+    return make_error(ErrorCode::kInvalidArgument, "{} = {}: must be a date (2026-03-01)",
+                      where(key), describe(*node));
+  return node->as_string()->get();
+}
+
 Result<bool> TomlTable::boolean_or(std::string_view key, bool fallback) const {
   const toml::node* node = table_->get(key);
   if (node == nullptr) return fallback;

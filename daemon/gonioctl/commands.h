@@ -26,9 +26,17 @@ int cmd_home(Context& ctx);
 int cmd_move(Context& ctx, const kinematics::DirectionPair& pair);
 int cmd_move(Context& ctx, const kinematics::Joints& joints);
 int cmd_capture(Context& ctx, const api::CaptureRequest& request, const std::string& output);
-int cmd_calibrate(Context& ctx, const std::string& instrument_name);
+// The white standard's certificate when any part is given (else the daemon's configured one):
+// R and its standard uncertainty, or a certified table file sent as text.
+struct CalibrateArgs {
+  std::string instrument_name;
+  std::optional<double> reflectance, reflectance_sigma, table_sigma;
+  std::string table_path, serial, certificate_date;
+};
+int cmd_calibrate(Context& ctx, const CalibrateArgs& args);
 
 // run_commands.cc: runs and their data.
+Result<std::string> read_text(const std::string& path);  // a file's bytes; the error names it
 struct SubmitArgs {
   std::string plan_path;
   bool wait = false;

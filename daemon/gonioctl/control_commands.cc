@@ -2,6 +2,8 @@
 // abort, continue, estop, reset, home, move, capture, calibrate (commands.h).
 #include <fmt/format.h>
 
+#include <filesystem>
+
 #include "commands.h"
 #include "format.h"
 
@@ -140,10 +142,27 @@ int cmd_capture(Context& ctx, const api::CaptureRequest& request, const std::str
   return kExitOk;
 }
 
-int cmd_calibrate(Context& ctx, const std::string& instrument_name) {
-  return control_done(ctx, ctx.client.calibrate(instrument_name),
-                      "calibration started: `gonioctl status` shows what it asks for, "
-                      "`gonioctl continue` answers each mount request");
+int cmd_calibrate(Context& ctx, const CalibrateArgs& args) {
+  nlohmann::json white = nlohmann::json::object();
+  if (args.reflectance) white["reflectance_factor"] = *args.reflectance;
+  if (args.reflectance_sigma) white["reflectance_factor_sigma"] = *args.reflectance_sigma;
+  if (args.table_sigma) white["table_relative_sigma"] = *args.table_sigma;
+  if (!args.serial.empty()) white["serial"] = args.serial;
+  if (!args.certificate_date.empty()) white["certificate_date"] = args.certificate_date;
+  if (!white.empty() && !args.reflectance && args.table_path.empty())
+    return report(ctx, kExitUsage,
+                  "calibrate: the certificate options need --reflectance or --certified-table "
+                  "(a certificate given here replaces the daemon's configured one as a whole)");
+  if (!args.table_path.empty()) {
+    auto text = read_text(args.table_path);
+    if (!text) return report(ctx, kExitRefused, "--certified-table: " + text.error().message);
+    white["table"] = std::move(*text);
+    white["table_name"] = std::filesystem::path(args.table_path).filename().string();
+  }
+  return control_done(
+      ctx, ctx.client.calibrate(args.instrument_name, white.empty() ? nlohmann::json() : white),
+      "calibration started: `gonioctl status` shows what it asks for, "
+      "`gonioctl continue` answers each mount request");
 }
 
 }  // namespace gonio::gonioctl

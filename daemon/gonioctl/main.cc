@@ -85,7 +85,10 @@ struct CommandLine {
   double exposure_us = 0;
   std::string capture_output;
   CLI::App* calibrate = nullptr;
-  std::string instrument_name;
+  CalibrateArgs calibrate_args;
+  CLI::Option *reflectance_opt = nullptr, *reflectance_sigma_opt = nullptr,
+              *table_sigma_opt = nullptr;
+  double reflectance = 0, reflectance_sigma = 0, table_sigma = 0;
   CLI::App* devices = nullptr;
 };
 
@@ -171,7 +174,21 @@ void add_control_commands(CLI::App& app, CommandLine& c) {
   c.capture->add_flag("--dark", c.capture_request.dark, "with the shutter closed");
   c.capture->add_option("-o,--output", c.capture_output, "write the frame as a 16-bit PNG");
   c.calibrate = app.add_subcommand("calibrate", "run the instrument calibration");
-  c.calibrate->add_option("--instrument-name", c.instrument_name, "the name it is stored under");
+  c.calibrate->add_option("--instrument-name", c.calibrate_args.instrument_name,
+                          "the name it is stored under");
+  // The white standard's certificate, instead of [daemon.calibration.white_standard].
+  c.reflectance_opt =
+      c.calibrate->add_option("--reflectance", c.reflectance, "the standard's certified R(0°/45°)");
+  c.reflectance_sigma_opt = c.calibrate->add_option("--reflectance-sigma", c.reflectance_sigma,
+                                                    "its standard uncertainty (k = 1)");
+  c.calibrate->add_option("--certified-table", c.calibrate_args.table_path,
+                          "the standard's certified BRDF table (a sample file), instead of R");
+  c.table_sigma_opt = c.calibrate->add_option("--table-sigma", c.table_sigma,
+                                              "the table's relative standard uncertainty (k = 1)");
+  c.calibrate->add_option("--standard-serial", c.calibrate_args.serial,
+                          "the standard's serial number");
+  c.calibrate->add_option("--certificate-date", c.calibrate_args.certificate_date,
+                          "the certificate's date, YYYY-MM-DD");
   c.devices = app.add_subcommand("devices", "the axes, the light source, the camera");
 }
 
@@ -233,7 +250,13 @@ int dispatch_control_command(Context& ctx, CommandLine& c) {
     if (c.exposure_opt->count() > 0) c.capture_request.exposure_us = c.exposure_us;
     return cmd_capture(ctx, c.capture_request, c.capture_output);
   }
-  if (c.calibrate->parsed()) return cmd_calibrate(ctx, c.instrument_name);
+  if (c.calibrate->parsed()) {
+    CalibrateArgs args = c.calibrate_args;
+    if (c.reflectance_opt->count() > 0) args.reflectance = c.reflectance;
+    if (c.reflectance_sigma_opt->count() > 0) args.reflectance_sigma = c.reflectance_sigma;
+    if (c.table_sigma_opt->count() > 0) args.table_sigma = c.table_sigma;
+    return cmd_calibrate(ctx, args);
+  }
   if (c.devices->parsed()) return cmd_devices(ctx);
   return kExitUsage;
 }

@@ -17,9 +17,6 @@
 #include "gonio/plan/plan_file.h"
 
 namespace gonio::gonioctl {
-namespace {
-
-using nlohmann::json;
 
 Result<std::string> read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -31,6 +28,10 @@ Result<std::string> read_text(const std::string& path) {
   text << in.rdbuf();
   return text.str();
 }
+
+namespace {
+
+using nlohmann::json;
 
 // The request of a plan file: its text, its name and, for a list plan, its sample file under
 // the name the plan gives it (the daemon may not see the client's folders).

@@ -7,6 +7,8 @@
 #include <string>
 
 #include "gonio/api/api_json.h"
+#include "gonio/brdf/sample_file.h"
+#include "gonio/calibration/white_reference.h"
 
 namespace gonio::api {
 
@@ -291,12 +293,81 @@ Result<engine::CaptureRequest> parse_capture_request(std::string_view body) {
   return r;
 }
 
+// body.white_standard of POST /calibrate (docs/api.md): the whole certificate, R or a table.
+Result<calibration::WhiteCertificate> parse_white_standard(const json& object) {
+  const Fields f(object, "body.white_standard");
+  GONIO_TRY(f.expect_only({"reflectance_factor", "reflectance_factor_sigma", "table", "table_name",
+                           "table_relative_sigma", "serial", "certificate_date"}));
+  if (f.has("table") && f.has("reflectance_factor"))
+    return bad(
+        "body.white_standard: give either reflectance_factor or a certified table, not "
+        "both (the table replaces R/π)");
+  if (!f.has("table") && !f.has("reflectance_factor"))
+    return bad(
+        "body.white_standard: a certificate states reflectance_factor or a certified "
+        "table (the whole certificate: what is not given takes the defaults, not the "
+        "configuration's)");
+  if (f.has("table") && f.has("reflectance_factor_sigma"))
+    return bad(
+        "body.white_standard.reflectance_factor_sigma: given with a certified table "
+        "(which replaces R: give table_relative_sigma)");
+  calibration::WhiteCertificate c;
+  const auto number = [&](std::string_view key, double lo, double hi, double& out) -> Result<void> {
+    if (!f.has(key)) return {};
+    auto v = f.number_in(key, lo, hi);
+    if (!v) return tl::unexpected(std::move(v.error()));
+    out = *v;
+    return {};
+  };
+  GONIO_TRY(number("reflectance_factor", 1e-3, 1.2, c.reflectance_factor));
+  GONIO_TRY(number("reflectance_factor_sigma", 0, 0.5 * c.reflectance_factor,
+                   c.reflectance_factor_sigma));
+  auto table = f.string("table");
+  if (!table) return tl::unexpected(std::move(table.error()));
+  auto table_name = f.string("table_name");
+  if (!table_name) return tl::unexpected(std::move(table_name.error()));
+  if (*table_name && !*table) return bad("body.white_standard.table_name: given without a table");
+  if (f.has("table_relative_sigma") && !*table)
+    return bad("body.white_standard.table_relative_sigma: given without a table");
+  GONIO_TRY(number("table_relative_sigma", 0, 0.5, c.table_relative_sigma));
+  if (*table_name && (!plain_relative_path(**table_name) ||
+                      (*table_name)->find('/') != std::string::npos || (*table_name)->size() > 128))
+    return bad(
+        fmt::format("body.white_standard.table_name = {}: must be a plain file name (no "
+                    "folders, at most 128 characters)",
+                    describe_value(json(**table_name))));
+  if (*table) {
+    c.table_file = *table_name ? **table_name : std::string("certified-table.csv");
+    auto samples = brdf::parse_samples(**table, "body.white_standard.table (" + c.table_file + ")");
+    if (!samples) return bad(samples.error().message);
+    auto t = calibration::CertifiedTable::from_samples(*samples);
+    if (!t) return bad(t.error().message);
+    c.table = std::move(*t);
+  }
+  auto serial = f.string("serial");
+  if (!serial) return tl::unexpected(std::move(serial.error()));
+  if (*serial) c.serial = **serial;
+  auto date = f.string("certificate_date");
+  if (!date) return tl::unexpected(std::move(date.error()));
+  if (*date) c.certificate_date = **date;
+  if (auto valid = c.validate(); !valid)
+    return bad("body.white_standard: " + valid.error().message);
+  return c;
+}
+
 Result<engine::CalibrateRequest> parse_calibrate_request(std::string_view body) {
   auto j = parse_body(body);
   if (!j) return tl::unexpected(std::move(j.error()));
   const Fields f(*j, "body");
-  GONIO_TRY(f.expect_only({"instrument_name"}));
+  GONIO_TRY(f.expect_only({"instrument_name", "white_standard"}));
   engine::CalibrateRequest r;
+  auto white = f.object("white_standard");
+  if (!white) return tl::unexpected(std::move(white.error()));
+  if (*white) {
+    auto certificate = parse_white_standard(**white);
+    if (!certificate) return tl::unexpected(std::move(certificate.error()));
+    r.white_standard = std::move(*certificate);
+  }
   auto name = f.string("instrument_name");
   if (!name) return tl::unexpected(std::move(name.error()));
   if (*name) {

@@ -398,9 +398,12 @@ ApiResult<json> Client::continue_request(const std::string& request_id) {
   return post_json("/api/v1/continue", json{{"request", request_id}});
 }
 
-ApiResult<json> Client::calibrate(const std::string& instrument_name) {
-  if (instrument_name.empty()) return post_json("/api/v1/calibrate", std::nullopt);
-  return post_json("/api/v1/calibrate", json{{"instrument_name", instrument_name}});
+ApiResult<json> Client::calibrate(const std::string& instrument_name, const json& white_standard) {
+  json body = json::object();
+  if (!instrument_name.empty()) body["instrument_name"] = instrument_name;
+  if (!white_standard.is_null()) body["white_standard"] = white_standard;
+  if (body.empty()) return post_json("/api/v1/calibrate", std::nullopt);
+  return post_json("/api/v1/calibrate", body);
 }
 
 ApiResult<json> Client::move(const kinematics::DirectionPair& pair) {

@@ -512,6 +512,7 @@ Result<CaptureResult> RunEngine::capture(const CaptureRequest& request) {
 
 Result<void> RunEngine::calibrate(const CalibrateRequest& request) {
   Impl& m = *impl_;
+  if (request.white_standard) GONIO_TRY(request.white_standard->validate());
   {
     std::lock_guard lock(m.mutex);
     const EngineState s = m.status.state;

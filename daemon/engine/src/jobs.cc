@@ -156,11 +156,17 @@ void RunEngine::Impl::job_calibrate(const CalibrateRequest& request) {
   o.instrument_name =
       request.instrument_name.empty() ? options.instrument_name : request.instrument_name;
   o.instrument_config_hash = options.instrument_config_hash;
+  if (request.white_standard) o.white.certificate = *request.white_standard;
   o.capture = options.capture;
   o.log = [this](std::string_view line) {
     log(spdlog::level::info, LogLine("calibration_step").add("line", line), std::nullopt,
         std::nullopt);
   };
+  log(spdlog::level::info,
+      LogLine("calibration_start")
+          .add("white_standard", o.white.certificate.describe())
+          .add("from", request.white_standard ? "request" : "configuration"),
+      std::nullopt, std::nullopt);
   const auto t0 = std::chrono::steady_clock::now();
   auto run_procedure = [&]() -> Result<calibration::CalibrationSet> {
     bool homed = !needs_homing;

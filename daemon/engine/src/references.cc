@@ -188,6 +188,36 @@ Result<void> RunEngine::Impl::use_dark_for(int index, const store::ReferenceMeas
   return {};
 }
 
+namespace {
+
+// The certificate a white reference during a run measures against: the one its calibration
+// was made with, so that the ratio to the calibration's constant shows the instrument's drift
+// and not a change of certificate. An R certificate comes from the calibration's record; a
+// certified table (which the record names but does not hold) must be the configured one.
+Result<calibration::WhiteCertificate> run_certificate(
+    const calibration::RunCalibration& cal, const calibration::WhiteCertificate& configured) {
+  if (cal.uncalibrated) return configured;
+  const calibration::CalibrationSet::White& w = cal.white;
+  if (w.table_file.empty()) {
+    calibration::WhiteCertificate c;
+    c.reflectance_factor = w.reflectance_factor;
+    c.reflectance_factor_sigma = w.reflectance_factor_sigma;
+    c.serial = w.serial;
+    c.certificate_date = w.certificate_date;
+    return c;
+  }
+  if (!configured.table || configured.table_name() != w.table_file)
+    return make_error(ErrorCode::kNotReady,
+                      "the calibration measured against the certified table {}, and the "
+                      "configuration names {}: configure that table in "
+                      "[daemon.calibration.white_standard], or calibrate again",
+                      w.table_file,
+                      configured.table ? configured.table_name() : std::string("none"));
+  return configured;
+}
+
+}  // namespace
+
 Result<void> RunEngine::Impl::white_reference_before(int index) {
   RunContext& r = *run;
   if (!r.white_due(index) || r.stored_reference("white", index) != nullptr) return {};
@@ -197,8 +227,13 @@ Result<void> RunEngine::Impl::white_reference_before(int index) {
   const acquisition::MountRequest mount = [&](acquisition::Mount m) {
     return ask_to_mount(m, procedure);
   };
+  auto certificate = run_certificate(r.calibration, procedure.white.certificate);
+  if (!certificate)
+    return make_error(std::move(certificate).error().with_context("white reference"));
+  acquisition::WhiteProcedureOptions white = procedure.white;
+  white.certificate = std::move(*certificate);
   auto measured = acquisition::run_white_reference(
-      devices, mount, r.calibration.calibration.geometry, r.calibration.sensor, procedure.white,
+      devices, mount, r.calibration.calibration.geometry, r.calibration.sensor, white,
       options.capture, [this](std::string_view line) {
         log(spdlog::level::info, LogLine("white_reference_step").add("line", line), run->info.id,
             std::nullopt);
@@ -211,7 +246,8 @@ Result<void> RunEngine::Impl::white_reference_before(int index) {
   nlohmann::json summary = {{"constant", w.constant},
                             {"constant_sigma", w.constant_sigma},
                             {"pixels", w.pixels},
-                            {"frames", w.frames}};
+                            {"frames", w.frames},
+                            {"white_standard", white.certificate.describe()}};
   std::optional<double> ratio, ratio_sigma;
   if (!r.calibration.calibration.relative && planned > 0) {
     ratio = w.constant / planned;

@@ -114,6 +114,8 @@ Result<std::unique_ptr<RunContext>> RunEngine::Impl::make_run_context(const stor
     cal.calibration = set->to_pipeline();
     cal.sensor = set->sensor();
     cal.id = set->id;
+    cal.white_standard = set->white.describe_certificate();
+    cal.white = set->white;
     const calibration::SensorCalibration& s = cal.sensor;
     GONIO_TRY(camera->set_pixel_format(s.format));
     if (std::isfinite(s.gain_db)) GONIO_TRY(camera->set_gain_db(s.gain_db));

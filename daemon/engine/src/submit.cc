@@ -252,8 +252,9 @@ Result<SubmitResult> RunEngine::Impl::submit(const SubmitRequest& request) {
     return make_error(ErrorCode::kNotReady,
                       "submit: no calibration is loaded: {} (the request's allow_uncalibrated)",
                       note.empty() ? "none" : note);
-  const store::RunSpec spec =
+  store::RunSpec spec =
       run_spec(request, *plan, *planned, cal ? cal->id : std::string(), identities);
+  if (cal) spec.provenance.white_standard = cal->white_standard;
   SubmitResult result = std::move(planned->result);
   GONIO_TRY(store_and_queue(spec, cal ? &*cal : nullptr, cal_json,
                             folder ? folder->name() : std::string(), plan->sample.id, result));

@@ -222,17 +222,79 @@ void parse_board(const TomlTable& t, calibration::ChessboardSpec& b, Problems& p
     b.square_m = side_mm * 1e-3;
 }
 
+// The white standard's certificate (docs/config.md, [daemon.calibration.white_standard]): R with
+// its standard uncertainty, or a certified table (a sample file, relative to the configuration)
+// with its relative one; the serial and the certificate's date. Without the table, no key:
+// the defaults of WhiteCertificate (R = 0.99, nothing stated).
+void parse_white_standard(const TomlTable& t, const fs::path& base,
+                          calibration::WhiteCertificate& c, Problems& problems) {
+  check_known(t,
+              {"reflectance_factor", "reflectance_factor_sigma", "table", "table_relative_sigma",
+               "serial", "certificate_date"},
+              problems);
+  if (t.contains("table") && t.contains("reflectance_factor"))
+    problems.add(
+        "{}: give either reflectance_factor or a certified table, not both (the table "
+        "replaces R/π)",
+        t.where("table"));
+  else if (!t.keys().empty() && !t.contains("table") && !t.contains("reflectance_factor"))
+    problems.add("{}: a certificate states reflectance_factor or a certified table",
+                 t.where("reflectance_factor"));
+  if (t.contains("table") && t.contains("reflectance_factor_sigma"))
+    problems.add(
+        "{}: given with a certified table (which replaces R: give "
+        "table_relative_sigma)",
+        t.where("reflectance_factor_sigma"));
+  problems.take(t.number_in("reflectance_factor", c.reflectance_factor, 1e-3, 1.2),
+                c.reflectance_factor);
+  problems.take(t.number_in("reflectance_factor_sigma", c.reflectance_factor_sigma, 0, 0.5),
+                c.reflectance_factor_sigma);
+  problems.take(t.number_in("table_relative_sigma", c.table_relative_sigma, 0, 0.5),
+                c.table_relative_sigma);
+  problems.take(t.string_or("serial", c.serial), c.serial);
+  problems.take(t.date_or("certificate_date", c.certificate_date), c.certificate_date);
+  if (t.contains("table")) {
+    std::string path;
+    if (problems.take(t.string("table"), path)) {
+      c.table_file = resolve(path, base);
+      auto table = calibration::CertifiedTable::read(c.table_file);
+      if (table)
+        c.table = std::move(*table);
+      else
+        problems.add(std::move(table.error()).with_context(t.where("table")));
+    }
+  } else if (t.contains("table_relative_sigma")) {
+    problems.add("{}: given without a certified table", t.where("table_relative_sigma"));
+  }
+  if (c.reflectance_factor_sigma > 0.5 * c.reflectance_factor)
+    problems.add(
+        "{} = {}: must be at most half of reflectance_factor (a standard uncertainty, "
+        "k = 1)",
+        t.where("reflectance_factor_sigma"), c.reflectance_factor_sigma);
+  if (c.serial.size() > 64 || std::any_of(c.serial.begin(), c.serial.end(), [](char ch) {
+        return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f;
+      }))
+    problems.add("{}: must be at most 64 printable characters", t.where("serial"));
+  if (!c.certificate_date.empty()) {
+    if (auto d = calibration::check_iso_date(c.certificate_date); !d)
+      problems.add("{}: {}", t.where("certificate_date"), d.error().message);
+  }
+}
+
 // The calibration procedure's boards (docs/calibration.md): the sample-sized board for the
 // gantry, and the large board for the intrinsics (use_large_board = false: the intrinsics come
 // from the sample-sized board's views).
-void parse_calibration(const TomlTable& t, engine::EngineOptions& e, Problems& problems) {
-  check_known(t, {"board", "large_board", "use_large_board"}, problems);
+void parse_calibration(const TomlTable& t, const fs::path& base, engine::EngineOptions& e,
+                       Problems& problems) {
+  check_known(t, {"board", "large_board", "use_large_board", "white_standard"}, problems);
   acquisition::GeometricProcedureOptions& g = e.calibration_procedure.geometric;
   parse_board(sub_table(t, "board", problems), g.board, problems);
   parse_board(sub_table(t, "large_board", problems), g.large_board, problems);
   bool use_large = true;
   if (problems.take(t.boolean_or("use_large_board", true), use_large) && !use_large)
     g.intrinsics_poses.clear();
+  parse_white_standard(sub_table(t, "white_standard", problems), base,
+                       e.calibration_procedure.white.certificate, problems);
 }
 
 // Where things are: the instrument configuration, the state folder and the token file.
@@ -307,8 +369,8 @@ void parse_server(const TomlTable& d, const DaemonOverrides& overrides, DaemonCo
 }
 
 // The engine's own keys and tables; the name runs record the instrument under, if given.
-std::optional<std::string> parse_engine(const TomlTable& d, engine::EngineOptions& e,
-                                        Problems& problems) {
+std::optional<std::string> parse_engine(const TomlTable& d, const fs::path& base,
+                                        engine::EngineOptions& e, Problems& problems) {
   problems.take(d.boolean_or("resume_on_start", e.resume_on_start), e.resume_on_start);
   problems.take(d.boolean_or("home_on_start", e.home_on_start), e.home_on_start);
   std::optional<std::string> instrument_name;
@@ -326,7 +388,7 @@ std::optional<std::string> parse_engine(const TomlTable& d, engine::EngineOption
   parse_run(sub_table(d, "run", problems), e, problems);
   parse_suspenders(sub_table(d, "suspenders", problems), e, problems);
   parse_pipeline(sub_table(d, "pipeline", problems), e, problems);
-  parse_calibration(sub_table(d, "calibration", problems), e, problems);
+  parse_calibration(sub_table(d, "calibration", problems), base, e, problems);
   return instrument_name;
 }
 
@@ -381,7 +443,8 @@ tl::expected<DaemonConfig, ConfigProblems> parse(const TomlTable& doc,
               problems);
   parse_paths(d, overrides, fs::path(c.origin).parent_path(), c, problems);
   parse_server(d, overrides, c, problems);
-  const auto instrument_name = parse_engine(d, c.engine, problems);
+  const auto instrument_name =
+      parse_engine(d, fs::path(c.origin).parent_path(), c.engine, problems);
   load_instrument(d, overrides, instrument_name, c, problems);
   if (problems.empty()) problems.ok(c.engine.validate());
   if (!problems.empty()) return tl::unexpected(in_file_order(problems.take_all(), c.origin));
@@ -449,6 +512,14 @@ std::string describe(const DaemonConfig& c) {
                    "start, {}home on start",
                    e.target_attempts, static_cast<double>(e.calibration_validity.count()) / 86400.0,
                    e.resume_on_start ? "" : "no ", e.home_on_start ? "" : "no "));
+  const calibration::WhiteCertificate& w = e.calibration_procedure.white.certificate;
+  const calibration::WhiteCertificate none;
+  const bool configured = w.table || w.reflectance_factor != none.reflectance_factor ||
+                          w.reflectance_factor_sigma > 0 || !w.serial.empty() ||
+                          !w.certificate_date.empty();
+  line("white std", w.describe() + (configured ? ""
+                                               : " (the default: no certificate configured "
+                                                 "in [daemon.calibration.white_standard])"));
   line("log level", c.log_level);
   return out;
 }

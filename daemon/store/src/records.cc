@@ -77,6 +77,7 @@ std::string provenance_to_json(const Provenance& p) {
                             {"model", d.model},
                             {"serial", d.serial},
                             {"firmware", d.firmware}});
+  j["white_standard"] = p.white_standard;
   return j.dump();
 }
 
@@ -93,6 +94,7 @@ Result<Provenance> provenance_from_json(std::string_view text) {
   p.operator_name = str(j, "operator");
   p.x_axis_orientation = str(j, "x_axis_orientation");
   p.software_version = str(j, "software_version");
+  p.white_standard = str(j, "white_standard");
   if (j.contains("devices") && j["devices"].is_array())
     for (const auto& d : j["devices"])
       if (d.is_object())

@@ -187,5 +187,60 @@ TEST(ApiJson, ControlRequests) {
             R"(body.loss = "l2": must be "log", "relative" or "cosine")");
 }
 
+TEST(ApiJson, CalibrateRequestsNameTheWhiteStandardsCertificate) {
+  auto none = parse_calibrate_request("");
+  ASSERT_TRUE(none);
+  EXPECT_FALSE(none->white_standard);
+  auto r = parse_calibrate_request(
+      R"({"white_standard": {"reflectance_factor": 0.952, "reflectance_factor_sigma": 0.0024,
+          "serial": "SRS-95-0417", "certificate_date": "2026-03-01"}})");
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_TRUE(r->white_standard);
+  EXPECT_EQ(r->white_standard->reflectance_factor, 0.952);
+  EXPECT_EQ(r->white_standard->reflectance_factor_sigma, 0.0024);
+  EXPECT_EQ(r->white_standard->serial, "SRS-95-0417");
+  EXPECT_EQ(r->white_standard->certificate_date, "2026-03-01");
+  EXPECT_FALSE(r->white_standard->table);
+  // A certified table sent as the text of a sample file.
+  auto t = parse_calibrate_request(
+      R"({"white_standard": {"table": "theta_i,phi_i,theta_o,phi_o,brdf\n0,0,30,0,0.30\n0,0,60,0,0.29\n",
+          "table_name": "srs95.csv", "table_relative_sigma": 0.004}})");
+  ASSERT_TRUE(t) << t.error().message;
+  ASSERT_TRUE(t->white_standard && t->white_standard->table);
+  EXPECT_EQ(t->white_standard->table->size(), 2u);
+  EXPECT_EQ(t->white_standard->table_name(), "srs95.csv");
+  EXPECT_EQ(t->white_standard->relative_sigma(), 0.004);
+
+  const auto error = [](std::string_view body) {
+    auto e = parse_calibrate_request(body);
+    return e ? std::string("(accepted)") : e.error().message;
+  };
+  EXPECT_EQ(error(R"({"white_standard": 0.95})"), "body.white_standard = 0.95: must be an object");
+  EXPECT_EQ(error(R"({"white_standard": {"reflectance_factor": 2}})"),
+            "body.white_standard.reflectance_factor = 2: must be in [0.001, 1.2]");
+  EXPECT_EQ(
+      error(R"({"white_standard": {"reflectance_factor": 0.5, "reflectance_factor_sigma": 0.3}})"),
+      "body.white_standard.reflectance_factor_sigma = 0.3: must be in [0, 0.25]");
+  EXPECT_THAT(error(R"({"white_standard": {"serial": "SRS-1"}})"),
+              HasSubstr("a certificate states reflectance_factor or a certified table"));
+  EXPECT_THAT(error(R"({"white_standard": {"table": "x", "reflectance_factor_sigma": 0.01}})"),
+              HasSubstr("reflectance_factor_sigma: given with a certified table"));
+  EXPECT_THAT(error(R"({"white_standard": {"table": "x", "table_name": "../cert.csv"}})"),
+              HasSubstr("body.white_standard.table_name = \"../cert.csv\": must be a plain file"));
+  EXPECT_THAT(
+      error(
+          R"({"white_standard": {"reflectance_factor": 0.95, "certificate_date": "1 March 2026"}})"),
+      HasSubstr("body.white_standard: white standard's certificate: certificate_date"));
+  EXPECT_EQ(
+      error(R"({"white_standard": {"reflectance_factor": 0.95, "table_relative_sigma": 0.01}})"),
+      "body.white_standard.table_relative_sigma: given without a table");
+  EXPECT_THAT(error(R"({"white_standard": {"table": "theta_i,phi_i\n0,0\n"}})"),
+              HasSubstr("body.white_standard.table (certified-table.csv)"));
+  EXPECT_THAT(error(R"({"white_standard": {"table": "x", "reflectance_factor": 0.9}})"),
+              HasSubstr("not both"));
+  EXPECT_THAT(error(R"({"white_standard": {"R": 0.9}})"),
+              HasSubstr("body.white_standard.R: unknown key"));
+}
+
 }  // namespace
 }  // namespace gonio::api

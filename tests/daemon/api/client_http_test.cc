@@ -87,6 +87,7 @@ TEST_F(ClientHttp, BodiesAndPathsAsDocsApiMdSays) {
   ASSERT_TRUE(c.abort_run(3));
   ASSERT_TRUE(c.calibrate("ref4-lab2"));
   ASSERT_TRUE(c.calibrate());
+  ASSERT_TRUE(c.calibrate("", json{{"reflectance_factor", 0.95}}));
   ASSERT_TRUE(c.run(3, true));
   auto csv = c.export_run(3, {gonio::api::ExportFormat::kFit, "lambert+ggx", false});
   ASSERT_TRUE(csv);
@@ -120,9 +121,10 @@ TEST_F(ClientHttp, BodiesAndPathsAsDocsApiMdSays) {
             (json{{"model", "lambert+ggx"}, {"loss", "log"}}));
   EXPECT_EQ(daemon.requests_to("POST", "/api/v1/runs/3/abort")[0].body, "");
   const auto calibrations = daemon.requests_to("POST", "/api/v1/calibrate");
-  ASSERT_EQ(calibrations.size(), 2u);
+  ASSERT_EQ(calibrations.size(), 3u);
   EXPECT_EQ(body(calibrations[0]), (json{{"instrument_name", "ref4-lab2"}}));
   EXPECT_EQ(calibrations[1].body, "");
+  EXPECT_EQ(body(calibrations[2]), (json{{"white_standard", {{"reflectance_factor", 0.95}}}}));
   EXPECT_EQ(daemon.queries_to("GET", "/api/v1/runs/3"),
             (std::vector<FakeDaemon::Query>{FakeDaemon::Query{{"targets", "1"}}}));
   // "+" travels percent-encoded and arrives as "+", not as a space.

@@ -144,6 +144,10 @@ TEST_F(Server, BadBodiesGet400NamingTheFieldAndChangeNothing) {
       {"/api/v1/runs", R"({"plan": "a = 1", "allow_uncalibrated": 1})",
        "body.allow_uncalibrated = 1: must be true or false"},
       {"/api/v1/resume", R"({"now": true})", "body.now: unknown key (known keys: none)"},
+      {"/api/v1/calibrate", R"({"white_standard": {"reflectance_factor": 2}})",
+       "body.white_standard.reflectance_factor = 2: must be in [0.001, 1.2]"},
+      {"/api/v1/calibrate", R"({"white_standard": {"table": "theta_i\n1\n"}})",
+       "body.white_standard.table (certified-table.csv)"},
       {"/api/v1/pause", std::string(40, '['), "body: nested deeper than 32 levels"},
   };
   for (const Case& c : cases) {

@@ -144,6 +144,8 @@ TEST_F(Gonioctl, PostsCarryTheTokenAndTheBodiesOfDocsApiMd) {
       {"reset"},
       {"home"},
       {"calibrate", "--instrument-name", "ref4-lab2"},
+      {"calibrate", "--reflectance", "0.952", "--reflectance-sigma", "0.0024", "--standard-serial",
+       "SRS-95-0417", "--certificate-date", "2026-03-01"},
       {"move", "30", "0", "40", "-180"},
       {"move", "--joints", "30", "-40", "0", "0"},
       {"capture", "--exposure-us", "2500", "--dark"},
@@ -158,6 +160,12 @@ TEST_F(Gonioctl, PostsCarryTheTokenAndTheBodiesOfDocsApiMd) {
   EXPECT_EQ(body_of("POST", "/api/v1/pause", 1), (json{{"mode", "now"}}));
   EXPECT_EQ(body_of("POST", "/api/v1/continue"), (json{{"request", "op-9"}}));
   EXPECT_EQ(body_of("POST", "/api/v1/calibrate"), (json{{"instrument_name", "ref4-lab2"}}));
+  EXPECT_EQ(body_of("POST", "/api/v1/calibrate", 1),
+            (json{{"white_standard",
+                   {{"reflectance_factor", 0.952},
+                    {"reflectance_factor_sigma", 0.0024},
+                    {"serial", "SRS-95-0417"},
+                    {"certificate_date", "2026-03-01"}}}}));
   EXPECT_EQ(body_of("POST", "/api/v1/move", 0),
             (json{{"theta_i", 30.0}, {"phi_i", 0.0}, {"theta_o", 40.0}, {"phi_o", -180.0}}));
   EXPECT_EQ(

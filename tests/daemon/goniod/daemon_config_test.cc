@@ -273,6 +273,81 @@ TEST_F(DaemonConfigTest, TheCommandLineOverrides) {
   EXPECT_EQ(b.error()[1].message, "--port 65536: must be in [0, 65535]");
 }
 
+TEST_F(DaemonConfigTest, TheWhiteStandardsCertificateIsReadAndEachBadKeyNamed) {
+  auto c = load(R"([daemon]
+instrument = "ref4-sim.toml"
+[daemon.calibration.white_standard]
+reflectance_factor = 0.952
+reflectance_factor_sigma = 0.0024
+serial = "SRS-95-0417"
+certificate_date = "2026-03-01"
+)");
+  ASSERT_TRUE(c) << c.error().front().message;
+  const calibration::WhiteCertificate& w = c->engine.calibration_procedure.white.certificate;
+  EXPECT_EQ(w.reflectance_factor, 0.952);
+  EXPECT_EQ(w.reflectance_factor_sigma, 0.0024);
+  EXPECT_EQ(w.serial, "SRS-95-0417");
+  EXPECT_EQ(w.certificate_date, "2026-03-01");
+  EXPECT_FALSE(w.table);
+  EXPECT_THAT(describe(*c), HasSubstr("white std   R(0°/45°) = 0.952 ± 0.0024 (k = 1), serial "
+                                      "SRS-95-0417, certificate of 2026-03-01\n"));
+  // Without the table: the defaults, and the summary says so.
+  auto d = load("[daemon]\ninstrument = \"ref4-sim.toml\"\n");
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->engine.calibration_procedure.white.certificate.reflectance_factor, 0.99);
+  EXPECT_THAT(describe(*d), HasSubstr("(the default: no certificate configured"));
+
+  // A certified table, relative to the configuration's folder.
+  gonio::testing::write_file(dir_.file("srs95.csv"),
+                             "theta_i,phi_i,theta_o,phi_o,brdf\n0,0,30,0,0.302\n0,0,60,0,0.301\n");
+  auto t = load(
+      "[daemon]\ninstrument = \"ref4-sim.toml\"\n[daemon.calibration.white_standard]\n"
+      "table = \"srs95.csv\"\ntable_relative_sigma = 0.004\nserial = \"T-1\"\n");
+  ASSERT_TRUE(t) << t.error().front().message;
+  const calibration::WhiteCertificate& tw = t->engine.calibration_procedure.white.certificate;
+  ASSERT_TRUE(tw.table);
+  EXPECT_EQ(tw.table->size(), 2u);
+  EXPECT_EQ(tw.table_file, dir_.file("srs95.csv"));
+  EXPECT_EQ(tw.relative_sigma(), 0.004);
+
+  // The date may be a TOML local date too.
+  auto native = load(
+      "[daemon]\ninstrument = \"ref4-sim.toml\"\n[daemon.calibration.white_standard]\n"
+      "reflectance_factor = 0.95\ncertificate_date = 2026-03-01\n");
+  ASSERT_TRUE(native) << native.error().front().message;
+  EXPECT_EQ(native->engine.calibration_procedure.white.certificate.certificate_date, "2026-03-01");
+
+  const std::string table_head = "[daemon.calibration.white_standard]\n";
+  const std::string head = table_head + "reflectance_factor = 0.95\n";
+  const std::string f = path() + ":5: daemon.calibration.white_standard.";
+  EXPECT_EQ(problem(table_head + "reflectance_factor = 1.5\n"),
+            path() +
+                ":4: daemon.calibration.white_standard.reflectance_factor = 1.5: must be in "
+                "[0.001, 1.2]");
+  EXPECT_EQ(problem(head + "reflectance_factor_sigma = -0.01\n"),
+            f + "reflectance_factor_sigma = -0.01: must be in [0, 0.5]");
+  EXPECT_EQ(problem(table_head + "reflectance_factor = 0.5\nreflectance_factor_sigma = 0.3\n"),
+            f + "reflectance_factor_sigma = 0.3: must be at most half of reflectance_factor (a "
+                "standard uncertainty, k = 1)");
+  EXPECT_EQ(problem(head + "certificate_date = \"2026-02-30\"\n"),
+            f + "certificate_date: \"2026-02-30\": no such day");
+  EXPECT_EQ(problem(head + "certificate_date = 2026\n"),
+            f + "certificate_date = 2026: must be a date (2026-03-01)");
+  EXPECT_EQ(problem(head + "serial = \"a\\tb\"\n"),
+            f + "serial: must be at most 64 printable characters");
+  EXPECT_EQ(problem(head + "table_relative_sigma = 0.01\n"),
+            f + "table_relative_sigma: given without a certified table");
+  EXPECT_THAT(problem(table_head + "serial = \"SRS-1\"\n"),
+              HasSubstr("a certificate states reflectance_factor or a certified table"));
+  EXPECT_THAT(problem(table_head + "table = \"absent.csv\"\n"),
+              HasSubstr("daemon.calibration.white_standard.table"));
+  EXPECT_THAT(problem(table_head + "table = \"srs95.csv\"\nreflectance_factor = 0.9\n"),
+              HasSubstr("give either reflectance_factor or a certified table, not both"));
+  EXPECT_THAT(problem(table_head + "table = \"srs95.csv\"\nreflectance_factor_sigma = 0.01\n"),
+              HasSubstr("reflectance_factor_sigma: given with a certified table"));
+  EXPECT_THAT(problem(head + "colour = \"white\"\n"), HasSubstr("colour: unknown key"));
+}
+
 TEST(EndpointUrl, WildcardsBecomeLoopbackAndIpv6GetsBrackets) {
   EXPECT_EQ(endpoint_url("127.0.0.1", 8470), "http://127.0.0.1:8470");
   EXPECT_EQ(endpoint_url("0.0.0.0", 1), "http://127.0.0.1:1");

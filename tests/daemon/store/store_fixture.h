@@ -24,6 +24,7 @@ inline RunSpec make_run_spec(int targets) {
   spec.provenance.sample_description = "brushed aluminium, 50 mm";
   spec.provenance.operator_name = "A. Tester";
   spec.provenance.x_axis_orientation = "brushing direction along the notched edge";
+  spec.provenance.white_standard = "R(0°/45°) = 0.952 ± 0.0024 (k = 1), serial SRS-95-0417";
   spec.provenance.devices = {{"camera", "gonio", "sim-camera", "0001", "1.2"},
                              {"axis light", "gonio", "sim-axis", "L1", "7"}};
   for (int k = 0; k < targets; ++k)

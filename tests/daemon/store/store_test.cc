@@ -83,6 +83,7 @@ TEST_F(StoreTest, ARunRoundTripsWithItsProvenanceAndCalibration) {
   EXPECT_EQ(r->provenance.operator_name, "A. Tester");
   EXPECT_EQ(r->provenance.x_axis_orientation, "brushing direction along the notched edge");
   EXPECT_EQ(r->provenance.software_version, software_version());
+  EXPECT_EQ(r->provenance.white_standard, "R(0°/45°) = 0.952 ± 0.0024 (k = 1), serial SRS-95-0417");
   ASSERT_EQ(r->provenance.devices.size(), 2u);
   EXPECT_EQ(r->provenance.devices[1].role, "axis light");
   EXPECT_EQ(r->provenance.devices[1].firmware, "7");

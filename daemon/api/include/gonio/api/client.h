@@ -139,7 +139,9 @@ class Client {
   ApiResult<nlohmann::json> estop();
   ApiResult<nlohmann::json> reset();
   ApiResult<nlohmann::json> home();
-  ApiResult<nlohmann::json> calibrate(const std::string& instrument_name = "");
+  // white_standard: body.white_standard of POST /calibrate (docs/api.md); null: none sent.
+  ApiResult<nlohmann::json> calibrate(const std::string& instrument_name = "",
+                                      const nlohmann::json& white_standard = nullptr);
   // {"joints": {…}} once there.
   ApiResult<nlohmann::json> move(const kinematics::DirectionPair& pair);
   ApiResult<nlohmann::json> move(const kinematics::Joints& joints);

@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "gonio/calibration/white_reference.h"
 #include "gonio/common/error.h"
 #include "gonio/kinematics/direction.h"
 #include "gonio/kinematics/geometry.h"
@@ -140,6 +141,9 @@ struct CaptureResult {
 // through an OperatorRequest and saves the set where the daemon keeps its calibration.
 struct CalibrateRequest {
   std::string instrument_name;  // empty: the configuration's
+  // The white standard's certificate, instead of the configuration's
+  // ([daemon.calibration.white_standard]); unset: the configuration's.
+  std::optional<calibration::WhiteCertificate> white_standard;
 };
 
 struct DeviceInfo {

@@ -62,6 +62,10 @@ struct Provenance {
   std::string x_axis_orientation;
   std::string software_version;  // empty: this gonio's version
   std::vector<DeviceIdentity> devices;
+  // The white standard the run's absolute scale rests on, as its calibration records it
+  // (R or the certified table, their uncertainty, the standard's serial, the certificate's
+  // date); empty for an uncalibrated run.
+  std::string white_standard;
 };
 std::string provenance_to_json(const Provenance& p);
 Result<Provenance> provenance_from_json(std::string_view json);
