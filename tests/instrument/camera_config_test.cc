@@ -77,6 +77,40 @@ TEST(CameraConfig, BadValuesNameKeyAndValue) {
               HasSubstr("cfg.toml:3: camera.exposure: unknown key (known keys: socket, usb"));
 }
 
+// The data sheet an uncalibrated run plans its brackets with: the reference camera's figures
+// by default (docs/reference.md §1.7), each key its own, each bound named.
+TEST(CameraConfig, ReadsTheSensorsDatasheet) {
+  auto d = parse("socket = \"/a\"\n");
+  ASSERT_TRUE(d) << d.error().message;
+  const drivers::SensorDatasheet reference;
+  EXPECT_EQ(d->datasheet.conversion_gain_e_per_dn, 2.5);
+  EXPECT_EQ(d->datasheet.read_noise_e, 5);
+  EXPECT_EQ(d->datasheet.dark_current_e_per_s, 10);
+  EXPECT_EQ(d->datasheet.full_well_e, 10000);
+  EXPECT_EQ(d->datasheet.adc_bits, 12);
+  EXPECT_EQ(d->datasheet.saturation_fraction, reference.saturation_fraction);
+  auto c = parse(
+      "socket = \"/a\"\n[camera.datasheet]\nconversion_gain_e_per_dn = 0.6\nread_noise_e = 2.2\n"
+      "dark_current_e_per_s = 1.5\nfull_well_e = 32000\nadc_bits = 16\nsaturation_fraction = "
+      "0.95\n");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->datasheet.conversion_gain_e_per_dn, 0.6);
+  EXPECT_EQ(c->datasheet.read_noise_e, 2.2);
+  EXPECT_EQ(c->datasheet.dark_current_e_per_s, 1.5);
+  EXPECT_EQ(c->datasheet.full_well_e, 32000);
+  EXPECT_EQ(c->datasheet.adc_bits, 16);
+  EXPECT_EQ(c->datasheet.saturation_fraction, 0.95);
+  EXPECT_TRUE(c->datasheet.validate());
+  const std::string head = "socket = \"/a\"\n[camera.datasheet]\n";
+  EXPECT_EQ(error_of(head + "conversion_gain_e_per_dn = 0\n"),
+            "cfg.toml:4: camera.datasheet.conversion_gain_e_per_dn = 0: must be in [0.001, 10000]");
+  EXPECT_EQ(error_of(head + "adc_bits = 20\n"),
+            "cfg.toml:4: camera.datasheet.adc_bits = 20: must be in [8, 16]");
+  EXPECT_THAT(error_of(head + "read_noise_e = -1\n"),
+              HasSubstr("cfg.toml:4: camera.datasheet.read_noise_e = -1: must be in [0, 10000]"));
+  EXPECT_THAT(error_of(head + "well = 1\n"), HasSubstr("camera.datasheet.well: unknown key"));
+}
+
 TEST(CameraConfig, FactoryOpensTheCameraAndAppliesTheSettings) {
   testing::TempDir dir;
   sim::CameraDeviceOptions options;

@@ -164,7 +164,7 @@ Result<void> EngineOptions::validate() const {
                       capture.frame_timeout.count());
   GONIO_TRY(pipeline.validate());
   GONIO_TRY(merge.validate());
-  GONIO_TRY(nominal_sensor.validate());
+  if (instrument.camera) GONIO_TRY(instrument.camera->datasheet.validate());
   return {};
 }
 

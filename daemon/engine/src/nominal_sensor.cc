@@ -5,29 +5,6 @@
 
 namespace gonio::engine {
 
-Result<void> NominalSensor::validate() const {
-  for (const auto& [name, v] : {std::pair{"conversion_gain_e_per_dn", conversion_gain_e_per_dn},
-                                std::pair{"full_well_e", full_well_e}}) {
-    if (!(std::isfinite(v) && v > 0))
-      return make_error(ErrorCode::kInvalidArgument, "nominal sensor: {} = {}: must be > 0", name,
-                        v);
-  }
-  for (const auto& [name, v] : {std::pair{"read_noise_e", read_noise_e},
-                                std::pair{"dark_current_e_per_s", dark_current_e_per_s}}) {
-    if (!(std::isfinite(v) && v >= 0))
-      return make_error(ErrorCode::kInvalidArgument, "nominal sensor: {} = {}: must be ≥ 0", name,
-                        v);
-  }
-  if (adc_bits < 8 || adc_bits > 16)
-    return make_error(ErrorCode::kInvalidArgument,
-                      "nominal sensor: adc_bits = {}: must be within 8 … 16", adc_bits);
-  if (!(saturation_fraction > 0 && saturation_fraction <= 1))
-    return make_error(ErrorCode::kInvalidArgument,
-                      "nominal sensor: saturation_fraction = {}: must be within (0, 1]",
-                      saturation_fraction);
-  return {};
-}
-
 Result<calibration::SensorCalibration> nominal_sensor_calibration(const NominalSensor& n,
                                                                   PixelFormat format,
                                                                   double gain_db,

@@ -96,8 +96,10 @@ Result<std::unique_ptr<RunContext>> RunEngine::Impl::make_run_context(const stor
     if (!format) return make_error(std::move(format).error().with_context(what));
     auto gain = camera->gain_db();
     auto black = camera->black_level();
-    auto sensor = nominal_sensor_calibration(options.nominal_sensor, *format, gain ? *gain : 0.0,
-                                             black ? *black : 0.0);
+    const NominalSensor datasheet =
+        options.instrument.camera ? options.instrument.camera->datasheet : NominalSensor{};
+    auto sensor =
+        nominal_sensor_calibration(datasheet, *format, gain ? *gain : 0.0, black ? *black : 0.0);
     if (!sensor) return make_error(std::move(sensor).error().with_context(what));
     cal.sensor = std::move(*sensor);
   } else {

@@ -63,7 +63,7 @@ TEST(NominalSensor, GivesTheReferenceCameraInEachFormat) {
   bad.full_well_e = -1;
   auto refused = nominal_sensor_calibration(bad, gonio::PixelFormat::kMono12, 0, 16);
   ASSERT_FALSE(refused);
-  EXPECT_EQ(refused.error().message, "nominal sensor: full_well_e = -1: must be > 0");
+  EXPECT_EQ(refused.error().message, "sensor datasheet: full_well_e = -1: must be > 0");
 }
 
 TEST(EngineOptions, ValidateNamesTheFieldAndTheBound) {

@@ -62,9 +62,6 @@ struct EngineOptions {
   bool home_on_start = true;    // home the gantry when the engine starts (else on first need)
 
   // Added with the engine (docs/daemon.md):
-  // Uncalibrated runs: the camera's sensor by its nominal figures, for the bracket planner
-  // and the merge (nominal_sensor.h).
-  NominalSensor nominal_sensor;
   calibration::MergeOptions merge;  // how each bracket is merged (hdr.h)
   int roi_margin_px = 16;           // read the camera this far around the sample's pixels
   bool lamp_on_at_start = true;     // switch the lamp on when the engine starts

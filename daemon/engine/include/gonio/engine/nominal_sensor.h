@@ -4,33 +4,22 @@
 // its conversion gain, read noise, dark signal and saturation level. A calibrated run gets
 // them measured (calibration::SensorCalibration, from the calibration set); an uncalibrated
 // run has none, and calibration::load_for_run hands it an empty one, which the bracket
-// planner refuses (conversion gain 0). So the engine builds one from these nominal figures
-// (docs/reference.md §1.7 by default) for the pixel format, gain and black level the camera
-// has. Nothing of it is measured: its only use is to choose exposures and weight them in the
-// merge; the samples of such a run are in relative units and flagged so (docs/daemon.md,
-// "Uncalibrated runs").
+// planner refuses (conversion gain 0). So the engine builds one from the camera's data sheet
+// as the instrument configuration states it ([camera.datasheet]; docs/reference.md §1.7 by
+// default) for the pixel format, gain and black level the camera has. Nothing of it is measured:
+// its only use is to choose exposures and weight them in the merge; the samples of such a run are
+// in relative units and flagged so (docs/daemon.md, "Uncalibrated runs").
 #pragma once
 
 #include "gonio/calibration/sensor_calibration.h"
 #include "gonio/common/error.h"
 #include "gonio/drivers/camera.h"
+#include "gonio/drivers/camera_config.h"
 
 namespace gonio::engine {
 
-struct NominalSensor {
-  // In the 12-bit DN the ADC produces, at 0 dB.
-  double conversion_gain_e_per_dn = 2.5;
-  double read_noise_e = 5;
-  double dark_current_e_per_s = 10;
-  double full_well_e = 10000;
-  int adc_bits = 12;
-  // The saturation level stated to the merge is this fraction of the full well above the
-  // black level: a nominal well is not a measured plateau, so keep clear of it.
-  double saturation_fraction = 0.99;
-
-  // Every field in its domain; the message names it, its value and the bound.
-  Result<void> validate() const;
-};
+// The figures come from the camera's configuration ([camera.datasheet], camera_config.h).
+using NominalSensor = drivers::SensorDatasheet;
 
 // The sensor calibration the bracket planner and the merge take, for frames of `format` at
 // `gain_db` (K scales as 10^(−G/20)) and `black_level` (DN, the camera's BlackLevel), from the
