@@ -213,8 +213,9 @@ Result<std::string> read_endpoint(const std::string& state_dir) {
 
 Result<std::string> read_client_token(const std::string& path) {
   auto text = slurp(path, ErrorCode::kRefused,
-                    " (only who can read the token may drive the instrument: run gonioctl as "
-                    "a member of goniod's group, or give --token-file)");
+                    " (only who can read the token may drive the instrument, and goniod keeps "
+                    "it readable by its own user alone (mode 0600): run gonioctl as that user, "
+                    "e.g. `sudo -u goniod gonioctl ...`, or give --token-file)");
   if (!text) return make_error(std::move(text).error());
   const std::string token(trim(*text));
   if (token.size() != kTokenDigits)

@@ -137,7 +137,9 @@ TEST(ClientDiscovery, TokenMissingUnreadableOrMalformed) {
   EXPECT_EQ(missing.error().message,
             "cannot read " + dir.file("token") +
                 ": No such file or directory (only who can read the token may drive the "
-                "instrument: run gonioctl as a member of goniod's group, or give --token-file)");
+                "instrument, and goniod keeps it readable by its own user alone (mode 0600): run "
+                "gonioctl as that user, e.g. `sudo -u goniod gonioctl ...`, or give "
+                "--token-file)");
 
   write_file(dir.file("token"), "abc123\n");
   auto short_token = gonio::api::read_client_token(dir.file("token"));
