@@ -91,8 +91,17 @@ Result<std::chrono::system_clock::time_point> parse_utc(const std::string& text)
     return make_error(ErrorCode::kInvalidArgument,
                       "\"{}\" is not a UTC time of the form 2026-12-13T13:10:05Z", text);
   }
+  // The clock's nanoseconds reach the year 2262; a calibration is made after 1970.
+  if (tm.tm_year + 1900 < 1970 || tm.tm_year + 1900 > 2200) {
+    return make_error(ErrorCode::kInvalidArgument, "\"{}\": the year must be within 1970 … 2200",
+                      text);
+  }
   const std::time_t s = ::timegm(&tm);
-  return std::chrono::system_clock::from_time_t(s);
+  const auto t = std::chrono::system_clock::from_time_t(s);
+  // timegm normalises 2026-02-30 into March: such a time is not the one written.
+  if (format_utc(t) != text)
+    return make_error(ErrorCode::kInvalidArgument, "\"{}\": no such time", text);
+  return t;
 }
 
 void CalibrationSet::set_geometry(const GeometricCalibration& g) {

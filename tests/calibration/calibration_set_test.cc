@@ -501,6 +501,13 @@ TEST(CalibrationSet, UtcTimes) {
   EXPECT_EQ(format_utc(*t), "2026-12-13T13:10:05Z");
   EXPECT_FALSE(parse_utc("2026-12-13 13:10:05"));
   EXPECT_FALSE(parse_utc("2026-12-13T13:10:05+01:00"));
+  // Beyond what the clock holds (found by the calibration file's fuzz target), and days that
+  // are not.
+  EXPECT_FALSE(parse_utc("4052-12-24T21:00:00Z"));
+  EXPECT_FALSE(parse_utc("1969-12-31T23:59:59Z"));
+  EXPECT_FALSE(parse_utc("2026-02-30T10:00:00Z"));
+  EXPECT_FALSE(parse_utc("2026-12-13T24:00:00Z"));
+  EXPECT_TRUE(parse_utc("2200-12-31T23:59:59Z"));
 }
 
 }  // namespace
