@@ -1,5 +1,6 @@
-# libFuzzer targets (clang only): each feeds arbitrary bytes to a parser of device input and
-# must never crash, hang or leak. Built in the clang sanitiser build, where each is also a
+# libFuzzer targets (clang only): each feeds arbitrary bytes to a parser of device input or of
+# a file gonio reads (sample files, the calibration file) and must never crash, hang or leak;
+# some also check the parser's promises (what is read writes and reads back the same). Built in the clang sanitiser build, where each is also a
 # test of label `fuzz`: a fixed number of runs from a fixed seed, starting from its seed
 # corpus in fuzz/corpus/<name without _fuzz>/ (new inputs go to a scratch folder in the
 # build tree, never into the source tree). Longer runs by hand:
@@ -24,3 +25,5 @@ endfunction()
 
 gonio_add_fuzzer(genicam_xml_fuzz SOURCES genicam_xml_fuzz.cc DEPS gonio::genicam)
 gonio_add_fuzzer(u3v_packets_fuzz SOURCES u3v_packets_fuzz.cc DEPS gonio::u3v)
+gonio_add_fuzzer(sample_file_fuzz SOURCES sample_file_fuzz.cc DEPS gonio::brdf)
+gonio_add_fuzzer(calibration_json_fuzz SOURCES calibration_json_fuzz.cc DEPS gonio::calibration)
