@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -28,6 +29,41 @@ int significant_bits(PixelFormat format);  // 8, 12, 16
 struct Roi {
   int x = 0, y = 0, width = 0, height = 0;
   bool operator==(const Roi&) const = default;
+};
+
+// What a camera allows for its region along one direction, as GenICam describes it with the
+// Min and Inc of Width and OffsetX (or Height and OffsetY): a size of size_min + k·size_inc, an
+// offset of offset_min + k·offset_inc, offset + size within the sensor's `extent` pixels.
+struct RoiSpan {
+  int extent = 0;
+  int size_min = 1, size_inc = 1;
+  int offset_min = 0, offset_inc = 1;
+  bool operator==(const RoiSpan&) const = default;
+
+  // The largest size the rule allows within the extent.
+  int size_max() const;
+};
+
+// The region rules of a camera (Camera::roi_limits()): x for Width/OffsetX, y for
+// Height/OffsetY.
+struct RoiLimits {
+  RoiSpan x, y;
+  bool operator==(const RoiLimits&) const = default;
+
+  // The rules along one direction: the whole sensor, any size and offset.
+  static RoiLimits any(int width, int height);
+
+  // Whether the rules are usable: positive increments, a minimum size the sensor holds.
+  Result<void> validate() const;
+  // Whether `roi` is one the camera takes; the error names the feature and the rule broken.
+  Result<void> check(const Roi& roi) const;
+  // The smallest region the camera takes that holds the pixels [u0, u1) × [v0, v1) (in
+  // sensor pixels, fractions rounded outwards), clipped to the sensor: where the clipped box
+  // cannot be held whole (a minimum offset past it), the region nearest to it. The limits
+  // must validate().
+  Roi enclosing(double u0, double v0, double u1, double v1) const;
+  // "Width 16 + k·16, OffsetX 0 + k·16 within 1280; Height 2 + k·2, OffsetY 0 + k·2 within 1024".
+  std::string describe() const;
 };
 
 struct FrameMetadata {
