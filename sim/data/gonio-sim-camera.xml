@@ -15,6 +15,8 @@
     0x1C PayloadSize      RO  u32        0x40 AcquisitionStatus RO  bit 0: acquiring
     0x20 AcquisitionControl RW: bit 0 TriggerMode (1 = On), bits 4..7 TriggerSource
          (0 = Software), bits 8..9 AcquisitionMode (0 = Continuous, 1 = SingleFrame)
+    0x44 Width's and Height's increment (also their minimum), 0x48 OffsetX's and OffsetY's
+         increment: RO u32 each, low half x, high half y ([sim.camera.roi])
 -->
 <RegisterDescription
     ModelName="gonio-sim-camera" VendorName="gonio"
@@ -98,9 +100,9 @@
     <ToolTip>Width of the image delivered, in pixels</ToolTip>
     <pIsLocked>AcquisitionActive</pIsLocked>
     <pValue>WidthReg</pValue>
-    <Min>16</Min>
+    <pMin>WidthInc</pMin>
     <pMax>WidthMax</pMax>
-    <Inc>16</Inc>
+    <pInc>WidthInc</pInc>
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="WidthReg">
@@ -121,9 +123,9 @@
     <ToolTip>Height of the image delivered, in pixels</ToolTip>
     <pIsLocked>AcquisitionActive</pIsLocked>
     <pValue>HeightReg</pValue>
-    <Min>2</Min>
+    <pMin>HeightInc</pMin>
     <pMax>HeightMax</pMax>
-    <Inc>2</Inc>
+    <pInc>HeightInc</pInc>
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="HeightReg">
@@ -146,7 +148,7 @@
     <pValue>OffsetXReg</pValue>
     <Min>0</Min>
     <pMax>OffsetXMax</pMax>
-    <Inc>16</Inc>
+    <pInc>OffsetXInc</pInc>
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="OffsetXReg">
@@ -169,7 +171,7 @@
     <pValue>OffsetYReg</pValue>
     <Min>0</Min>
     <pMax>OffsetYMax</pMax>
-    <Inc>2</Inc>
+    <pInc>OffsetYInc</pInc>
     <Unit>px</Unit>
   </Integer>
   <IntReg Name="OffsetYReg">
@@ -185,6 +187,53 @@
     <pVariable Name="H">Height</pVariable>
     <Formula>SH - H</Formula>
   </IntSwissKnife>
+
+  <!-- The region's steps: one register per pair of sizes or offsets, x in bits 0..15, y in
+       bits 16..31. -->
+  <MaskedIntReg Name="WidthInc">
+    <Address>0x10000044</Address>
+    <Length>4</Length>
+    <AccessMode>RO</AccessMode>
+    <pPort>Device</pPort>
+    <Cachable>WriteThrough</Cachable>
+    <LSB>0</LSB>
+    <MSB>15</MSB>
+    <Sign>Unsigned</Sign>
+    <Endianess>LittleEndian</Endianess>
+  </MaskedIntReg>
+  <MaskedIntReg Name="HeightInc">
+    <Address>0x10000044</Address>
+    <Length>4</Length>
+    <AccessMode>RO</AccessMode>
+    <pPort>Device</pPort>
+    <Cachable>WriteThrough</Cachable>
+    <LSB>16</LSB>
+    <MSB>31</MSB>
+    <Sign>Unsigned</Sign>
+    <Endianess>LittleEndian</Endianess>
+  </MaskedIntReg>
+  <MaskedIntReg Name="OffsetXInc">
+    <Address>0x10000048</Address>
+    <Length>4</Length>
+    <AccessMode>RO</AccessMode>
+    <pPort>Device</pPort>
+    <Cachable>WriteThrough</Cachable>
+    <LSB>0</LSB>
+    <MSB>15</MSB>
+    <Sign>Unsigned</Sign>
+    <Endianess>LittleEndian</Endianess>
+  </MaskedIntReg>
+  <MaskedIntReg Name="OffsetYInc">
+    <Address>0x10000048</Address>
+    <Length>4</Length>
+    <AccessMode>RO</AccessMode>
+    <pPort>Device</pPort>
+    <Cachable>WriteThrough</Cachable>
+    <LSB>16</LSB>
+    <MSB>31</MSB>
+    <Sign>Unsigned</Sign>
+    <Endianess>LittleEndian</Endianess>
+  </MaskedIntReg>
 
   <Enumeration Name="PixelFormat" NameSpace="Standard">
     <ToolTip>Format of the pixels delivered (PFNC)</ToolTip>

@@ -38,10 +38,9 @@ enum Reg : std::uint64_t {
   kBlackLevelRaw = 0x38,
   kDeviceTemperature = 0x3C,
   kAcquisitionStatus = 0x40,
+  kSizeIncrements = 0x44,    // Width's in bits 0..15, Height's in 16..31
+  kOffsetIncrements = 0x48,  // OffsetX's, OffsetY's
 };
-
-constexpr std::uint32_t kWidthInc = 16, kHeightInc = 2, kOffsetXInc = 16, kOffsetYInc = 2;
-constexpr std::uint32_t kMinWidth = 16, kMinHeight = 2;
 constexpr std::uint32_t kExposureStepUs = 2;
 constexpr std::uint32_t kMinExposureRaw = 5, kMaxExposureRaw = 5'000'000;
 constexpr std::uint32_t kMaxBlackLevelRaw = 1020;  // 255 DN in 1/4 DN
@@ -143,16 +142,23 @@ Result<void> CameraDeviceOptions::validate() const {
   if (serial_number.empty() || serial_number.size() > 63)
     return make_error(ErrorCode::kInvalidArgument,
                       "simulated camera: serial \"{}\" must be 1 to 63 characters", serial_number);
-  if (sensor_width < static_cast<int>(kMinWidth) || sensor_width % kWidthInc != 0 ||
-      sensor_width > 65536)
+  const RoiSteps& r = roi_steps;
+  for (auto [name, step] : {std::pair{"width", r.width}, std::pair{"height", r.height},
+                            std::pair{"offset_x", r.offset_x}, std::pair{"offset_y", r.offset_y}}) {
+    if (step < 1 || step > 1024)
+      return make_error(ErrorCode::kInvalidArgument,
+                        "simulated camera: the ROI's {} step {} is outside 1 … 1024", name, step);
+  }
+  if (sensor_width < r.width || sensor_width % r.width != 0 || sensor_width > 65536)
     return make_error(ErrorCode::kInvalidArgument,
-                      "simulated camera: sensor width {} must be a multiple of 16 in 16 … 65536",
-                      sensor_width);
-  if (sensor_height < static_cast<int>(kMinHeight) || sensor_height % kHeightInc != 0 ||
-      sensor_height > 65536)
+                      "simulated camera: sensor width {} must be a multiple of the width step {} "
+                      "up to 65536",
+                      sensor_width, r.width);
+  if (sensor_height < r.height || sensor_height % r.height != 0 || sensor_height > 65536)
     return make_error(ErrorCode::kInvalidArgument,
-                      "simulated camera: sensor height {} must be even, in 2 … 65536",
-                      sensor_height);
+                      "simulated camera: sensor height {} must be a multiple of the height step {} "
+                      "up to 65536",
+                      sensor_height, r.height);
   if (!(time_scale.factor() > 0) || !std::isfinite(time_scale.factor()))
     return make_error(ErrorCode::kInvalidArgument,
                       "simulated camera: time scale {} must be positive", time_scale.factor());
@@ -291,6 +297,12 @@ std::uint32_t CameraDevice::register_value(std::uint64_t reg) const {
           static_cast<std::int32_t>(std::lround(options_.temperature_c * 10)));
     case kAcquisitionStatus:
       return acquiring_ ? 1u : 0u;
+    case kSizeIncrements:
+      return static_cast<std::uint32_t>(options_.roi_steps.width) |
+             static_cast<std::uint32_t>(options_.roi_steps.height) << 16;
+    case kOffsetIncrements:
+      return static_cast<std::uint32_t>(options_.roi_steps.offset_x) |
+             static_cast<std::uint32_t>(options_.roi_steps.offset_y) << 16;
     default:
       return 0;
   }
@@ -319,33 +331,53 @@ std::uint16_t CameraDevice::write(std::uint64_t offset, std::span<const std::uin
   return st::kSuccess;
 }
 
-std::uint16_t CameraDevice::write_register(std::uint64_t reg, std::uint32_t value) {
-  std::unique_lock lock(mutex_);
+std::uint16_t CameraDevice::write_roi_register_locked(std::uint64_t reg, std::uint32_t value) {
   const auto sensor_w = static_cast<std::uint32_t>(options_.sensor_width);
   const auto sensor_h = static_cast<std::uint32_t>(options_.sensor_height);
+  // A size is a multiple of its step (at least one step), an offset of its own.
+  const RoiSteps& steps = options_.roi_steps;
+  const auto off_step = [](std::uint32_t v, int step) {
+    return v % static_cast<std::uint32_t>(step) != 0;
+  };
+  switch (reg) {
+    case kWidth:
+      if (value == 0 || off_step(value, steps.width) || value > sensor_w - offset_x_)
+        return st::kInvalidParameter;
+      width_ = value;
+      break;
+    case kHeight:
+      if (value == 0 || off_step(value, steps.height) || value > sensor_h - offset_y_)
+        return st::kInvalidParameter;
+      height_ = value;
+      break;
+    case kOffsetX:
+      if (off_step(value, steps.offset_x) || value > sensor_w - width_)
+        return st::kInvalidParameter;
+      offset_x_ = value;
+      break;
+    default:
+      if (off_step(value, steps.offset_y) || value > sensor_h - height_)
+        return st::kInvalidParameter;
+      offset_y_ = value;
+      break;
+  }
+  return st::kSuccess;
+}
+
+std::uint16_t CameraDevice::write_register(std::uint64_t reg, std::uint32_t value) {
+  std::unique_lock lock(mutex_);
   if (acquiring_ && is_locked_while_acquiring(reg)) return st::kAccessDenied;
   bool payload_changed = false;
   switch (reg) {
     case kWidth:
-      if (value < kMinWidth || value % kWidthInc != 0 || value > sensor_w - offset_x_)
-        return st::kInvalidParameter;
-      width_ = value;
-      payload_changed = true;
-      break;
     case kHeight:
-      if (value < kMinHeight || value % kHeightInc != 0 || value > sensor_h - offset_y_)
-        return st::kInvalidParameter;
-      height_ = value;
-      payload_changed = true;
-      break;
     case kOffsetX:
-      if (value % kOffsetXInc != 0 || value > sensor_w - width_) return st::kInvalidParameter;
-      offset_x_ = value;
+    case kOffsetY: {
+      const std::uint16_t status = write_roi_register_locked(reg, value);
+      if (status != st::kSuccess) return status;
+      payload_changed = reg == kWidth || reg == kHeight;
       break;
-    case kOffsetY:
-      if (value % kOffsetYInc != 0 || value > sensor_h - height_) return st::kInvalidParameter;
-      offset_y_ = value;
-      break;
+    }
     case kPixelFormat: {
       PixelFormat f;
       if (!format_of(value, f)) return st::kInvalidParameter;

@@ -157,6 +157,35 @@ Result<void> parse_errors(const TomlTable& camera, ChainErrors& e) {
   return {};
 }
 
+// [sim.camera.roi]: the region's steps, each dividing the sensor along its direction.
+Result<void> parse_roi_steps(const TomlTable& camera, CameraDeviceOptions& device) {
+  auto t = camera.table_or_empty("roi");
+  if (!t) return make_error(t.error());
+  GONIO_TRY(t->expect_only({"width_step", "height_step", "offset_x_step", "offset_y_step"}));
+  RoiSteps& r = device.roi_steps;
+  // A size's step divides the sensor (so that the whole sensor is a region); an offset's is
+  // at most the sensor.
+  struct Key {
+    const char* name;
+    int* step;
+    int extent;
+    bool divides;
+  };
+  for (const Key& k : {Key{"width_step", &r.width, device.sensor_width, true},
+                       Key{"height_step", &r.height, device.sensor_height, true},
+                       Key{"offset_x_step", &r.offset_x, device.sensor_width, false},
+                       Key{"offset_y_step", &r.offset_y, device.sensor_height, false}}) {
+    auto v = t->integer_in(k.name, *k.step, 1, 1024);
+    if (!v) return make_error(v.error());
+    *k.step = static_cast<int>(*v);
+    if (k.divides ? k.extent % *k.step != 0 : *k.step > k.extent)
+      return make_error(ErrorCode::kInvalidArgument, "{}: {} {} the sensor's {} pixels",
+                        t->where(k.name), *k.step, k.divides ? "does not divide" : "exceeds",
+                        k.extent);
+  }
+  return {};
+}
+
 }  // namespace
 
 Result<CameraSimOptions> parse_camera_sim(const TomlTable& sim, std::uint64_t seed) {
@@ -183,7 +212,8 @@ Result<CameraSimOptions> parse_camera_sim(const TomlTable& sim, std::uint64_t se
                             "principal_y_px",
                             "target",
                             "mirror",
-                            "errors"}));
+                            "errors",
+                            "roi"}));
   CameraSimOptions o;
   auto sample = parse_material(*t);
   if (!sample) return make_error(sample.error());
@@ -250,6 +280,7 @@ Result<CameraSimOptions> parse_camera_sim(const TomlTable& sim, std::uint64_t se
   GONIO_TRY(parse_errors(*t, o.scene.errors));
   o.device.sensor_width = o.scene.optics.width_px;
   o.device.sensor_height = o.scene.optics.height_px;
+  GONIO_TRY(parse_roi_steps(*t, o.device));
   return o;
 }
 

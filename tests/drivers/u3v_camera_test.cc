@@ -121,6 +121,44 @@ TEST(U3vCamera, RangeErrorsNameTheFeatureAndTheBound) {
       << camera->set_exposure_us(5).error().message;
 }
 
+// The region rules come from the camera's GenICam nodes (the simulated camera's XML reads them
+// from its registers through pMin and pInc): its default steps, then a camera with steps of 32
+// and 4 for the sizes and 8 and 4 for the offsets, whose rules hold whatever region is set.
+TEST(U3vCamera, RoiLimitsAreTheCamerasOwn) {
+  {
+    CameraRig rig;
+    auto camera = open_camera(rig);
+    ASSERT_TRUE(camera);
+    auto limits = camera->roi_limits();
+    ASSERT_TRUE(limits) << limits.error().message;
+    EXPECT_EQ(limits->x, (RoiSpan{1280, 16, 16, 0, 16}));
+    EXPECT_EQ(limits->y, (RoiSpan{1024, 2, 2, 0, 2}));
+  }
+  auto options = CameraRig::default_options();
+  options.roi_steps = {32, 4, 8, 4};
+  CameraRig rig(options);
+  auto camera = open_camera(rig);
+  ASSERT_TRUE(camera);
+  for (const Roi& set : {Roi{0, 0, 1280, 1024}, Roi{904, 500, 320, 64}, Roi{8, 4, 32, 4}}) {
+    ASSERT_TRUE(camera->set_roi(set));
+    auto limits = camera->roi_limits();
+    ASSERT_TRUE(limits) << limits.error().message;
+    EXPECT_EQ(limits->x, (RoiSpan{1280, 32, 32, 0, 8})) << limits->describe();
+    EXPECT_EQ(limits->y, (RoiSpan{1024, 4, 4, 0, 4})) << limits->describe();
+    // What the rules allow, the camera takes; what they refuse, it refuses too.
+    const Roi enclosing = limits->enclosing(101.5, 50.2, 203.1, 77.9);
+    EXPECT_EQ(enclosing, (Roi{96, 48, 128, 32}));
+    EXPECT_TRUE(camera->set_roi(enclosing));
+    EXPECT_EQ(*camera->roi(), enclosing);
+    for (const Roi& bad : {Roi{96, 48, 112, 32}, Roi{100, 48, 128, 32}, Roi{96, 48, 128, 30},
+                           Roi{96, 2, 128, 32}, Roi{1248, 0, 64, 4}}) {
+      EXPECT_FALSE(limits->check(bad));
+      EXPECT_FALSE(camera->set_roi(bad))
+          << bad.x << " " << bad.y << " " << bad.width << " " << bad.height;
+    }
+  }
+}
+
 TEST(U3vCamera, GrabsMono8Mono12Mono16WithRoiAsTheSourceMadeThem) {
   CameraRig rig;
   auto camera = open_camera(rig);

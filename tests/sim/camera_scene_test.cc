@@ -650,6 +650,9 @@ tilt_axis_tilt_z_deg = -0.1
 tilt_axis_point_z_m = 2e-4
 sample_height_m = 0.0002
 camera_roll_deg = 0.05
+[camera.roi]
+width_step = 32
+offset_y_step = 8
 )",
                                    "inline.toml");
   ASSERT_TRUE(t) << t.error().message;
@@ -668,6 +671,10 @@ camera_roll_deg = 0.05
   EXPECT_EQ(o->scene.errors.sample_height_m, 2e-4);
   EXPECT_EQ(o->scene.errors.camera_roll_deg, 0.05);
   EXPECT_EQ(o->scene.errors.detector_zero_deg, 0);
+  EXPECT_EQ(o->device.roi_steps.width, 32);
+  EXPECT_EQ(o->device.roi_steps.height, 2);
+  EXPECT_EQ(o->device.roi_steps.offset_x, 16);
+  EXPECT_EQ(o->device.roi_steps.offset_y, 8);
 }
 
 TEST(CameraSimOptions, BadCalibrationKeysNameTheFileAndLine) {
@@ -691,6 +698,14 @@ TEST(CameraSimOptions, BadCalibrationKeysNameTheFileAndLine) {
   EXPECT_NE(m.find("roughness"), std::string::npos) << m;
   m = error_of("[camera]\nk1 = 3\n");
   EXPECT_NE(m.find("inline.toml:2"), std::string::npos) << m;
+  // The region's steps: a size's divides the sensor (1280 × 1024), an offset's fits it.
+  m = error_of("[camera.roi]\nheight_step = 2\nwidth_step = 48\n");
+  EXPECT_NE(m.find("inline.toml:3"), std::string::npos) << m;
+  EXPECT_NE(m.find("48 does not divide the sensor's 1280 pixels"), std::string::npos) << m;
+  m = error_of("[camera.roi]\noffset_y_step = 0\n");
+  EXPECT_NE(m.find("offset_y_step"), std::string::npos) << m;
+  m = error_of("[camera.roi]\nbinning = 2\n");
+  EXPECT_NE(m.find("binning"), std::string::npos) << m;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "gonio/drivers/u3v_camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -417,6 +418,51 @@ Result<Roi> U3vCamera::roi() {
       *out = static_cast<int>(*v);
     }
     return roi;
+  });
+}
+
+Result<RoiLimits> U3vCamera::roi_limits() {
+  return with_session([&](U3vCameraSession& s) -> Result<RoiLimits> {
+    // One direction from its size and offset features. Cameras bound one by the other (the
+    // size's Max is the sensor less the offset, or the offset's Max the sensor less the size,
+    // or both), so the sensor's extent is the smaller of offset + size's Max and size +
+    // offset's Max at the current region, whichever of the two is bounded.
+    const auto span = [&](const char* size, const char* offset) -> Result<RoiSpan> {
+      auto sr = s.nodes->integer_range(size, *s.port);
+      if (!sr) return make_error(std::move(sr).error());
+      auto orr = s.nodes->integer_range(offset, *s.port);
+      if (!orr) return make_error(std::move(orr).error());
+      auto sv = s.get_integer(size);
+      if (!sv) return make_error(std::move(sv).error());
+      auto ov = s.get_integer(offset);
+      if (!ov) return make_error(std::move(ov).error());
+      const std::int64_t extent = std::min(*ov + sr->max, *sv + orr->max);
+      const auto fits = [](std::int64_t v) { return v >= 0 && v <= (std::int64_t{1} << 30); };
+      if (!fits(extent) || !fits(sr->min) || !fits(sr->inc) || !fits(orr->min) || !fits(orr->inc))
+        return make_error(ErrorCode::kDeviceFault,
+                          "camera: {} ({} … {} step {}) and {} ({} … {} step {}) do not describe "
+                          "a sensor",
+                          size, sr->min, sr->max, sr->inc, offset, orr->min, orr->max, orr->inc);
+      RoiSpan out;
+      out.extent = static_cast<int>(extent);
+      out.size_min = static_cast<int>(sr->min);
+      out.size_inc = static_cast<int>(sr->inc);
+      out.offset_min = static_cast<int>(orr->min);
+      out.offset_inc = static_cast<int>(orr->inc);
+      return out;
+    };
+    for (const char* f : {"Width", "Height", "OffsetX", "OffsetY"})
+      GONIO_TRY(s.require(f));
+    RoiLimits limits;
+    auto x = span("Width", "OffsetX");
+    if (!x) return make_error(std::move(x).error());
+    auto y = span("Height", "OffsetY");
+    if (!y) return make_error(std::move(y).error());
+    limits.x = *x;
+    limits.y = *y;
+    if (auto ok = limits.validate(); !ok)
+      return make_error(ErrorCode::kDeviceFault, "camera: {}", ok.error().message);
+    return limits;
   });
 }
 

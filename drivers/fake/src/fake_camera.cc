@@ -30,26 +30,6 @@ Result<void> check_range(std::string_view feature, double value, double lo, doub
   return {};
 }
 
-// One coordinate of a region: at least `min`, a multiple of `increment`, within `extent`
-// together with its offset.
-Result<void> check_extent(std::string_view size_name, int size, std::string_view offset_name,
-                          int offset, int min, int size_increment, int offset_increment, int extent,
-                          const std::string& device) {
-  if (size < min || size > extent)
-    return make_error(ErrorCode::kOutOfRange, "{}: {} = {} is outside [{}, {}]", device, size_name,
-                      size, min, extent);
-  if (size % size_increment != 0)
-    return make_error(ErrorCode::kOutOfRange, "{}: {} = {} is not a multiple of {}", device,
-                      size_name, size, size_increment);
-  if (offset < 0 || offset % offset_increment != 0)
-    return make_error(ErrorCode::kOutOfRange, "{}: {} = {} is not a multiple of {} ≥ 0", device,
-                      offset_name, offset, offset_increment);
-  if (offset + size > extent)
-    return make_error(ErrorCode::kOutOfRange, "{}: {} {} + {} {} = {} exceeds the sensor's {}",
-                      device, offset_name, offset, size_name, size, offset + size, extent);
-  return {};
-}
-
 }  // namespace
 
 FakeCamera::FakeCamera(FakeCameraOptions options, std::shared_ptr<FakeClock> clock)
@@ -157,17 +137,33 @@ Result<PixelFormat> FakeCamera::pixel_format() {
 Result<void> FakeCamera::set_roi(const Roi& roi) {
   std::lock_guard lock(link_.mutex());
   GONIO_TRY(link_.answer_locked());
-  const auto& o = options_;
-  GONIO_TRY(check_extent("Width", roi.width, "OffsetX", roi.x, o.min_width, o.width_increment,
-                         o.offset_x_increment, o.identity.sensor_width, describe()));
-  GONIO_TRY(check_extent("Height", roi.height, "OffsetY", roi.y, o.min_height, o.height_increment,
-                         o.offset_y_increment, o.identity.sensor_height, describe()));
+  if (auto ok = limits().check(roi); !ok)
+    return make_error(ok.error().code, "{}: {}", describe(), ok.error().message);
   roi_ = roi;
   return {};
 }
 
 Result<Roi> FakeCamera::roi() {
   return link_.answer(roi_);
+}
+
+Result<RoiLimits> FakeCamera::roi_limits() {
+  return link_.answer(limits());
+}
+
+RoiLimits FakeCamera::limits() const {
+  // A size is a multiple of its increment of at least the minimum; an offset, of its own.
+  const auto span = [](int extent, int min, int size_inc, int offset_inc) {
+    RoiSpan s;
+    s.extent = extent;
+    s.size_inc = std::max(size_inc, 1);
+    s.size_min = std::max(1, (min + s.size_inc - 1) / s.size_inc) * s.size_inc;
+    s.offset_inc = std::max(offset_inc, 1);
+    return s;
+  };
+  const FakeCameraOptions& o = options_;
+  return {span(o.identity.sensor_width, o.min_width, o.width_increment, o.offset_x_increment),
+          span(o.identity.sensor_height, o.min_height, o.height_increment, o.offset_y_increment)};
 }
 
 Result<Frame> FakeCamera::grab(std::chrono::milliseconds timeout) {

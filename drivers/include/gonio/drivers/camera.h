@@ -52,6 +52,9 @@ class Camera {
   virtual Result<PixelFormat> pixel_format() = 0;
   virtual Result<void> set_roi(const Roi& roi) = 0;
   virtual Result<Roi> roi() = 0;
+  // The regions the camera takes: the Min and Inc of its Width, Height, OffsetX and OffsetY,
+  // and the sensor's extent, as the camera states them (never assumed); they validate().
+  virtual Result<RoiLimits> roi_limits() = 0;
 
   // Triggers one exposure in software and waits for its frame: a frame that has not
   // arrived after the exposure time plus `timeout` is kTimeout.

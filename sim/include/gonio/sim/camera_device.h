@@ -65,12 +65,20 @@ using FrameSource = std::function<Result<std::vector<std::uint8_t>>(const Exposu
 // that a frame counts among those since a move when it was taken, not when it was read out.
 using ExposureStart = std::function<std::uint64_t(const ExposureRequest&)>;
 
+// The region's steps in pixels ([sim.camera.roi]): Width and Height are multiples of theirs
+// (the step is also the minimum), OffsetX and OffsetY of theirs; the XML reads them from the
+// device (pMin, pInc), as cameras whose steps depend on binning or the pixel format do.
+struct RoiSteps {
+  int width = 16, height = 2, offset_x = 16, offset_y = 2;
+};
+
 struct CameraDeviceOptions {
   std::string serial_number = "SIMCAM0001";
   std::string user_defined_name;
   bool genicam_zipped = true;  // serve the XML as a zip (false: plain XML)
-  int sensor_width = 1280;
-  int sensor_height = 1024;
+  int sensor_width = 1280;     // a multiple of roi_steps.width
+  int sensor_height = 1024;    // a multiple of roi_steps.height
+  RoiSteps roi_steps;
   TimeScale time_scale;         // one wall second is factor() simulated seconds
   double temperature_c = 38.5;  // DeviceTemperature
   // Initial settings, as after power-up.
@@ -100,7 +108,7 @@ class CameraDevice {
  public:
   // The register block, relative to U3vDevice::kUserRegistersStart (the XML's map).
   static inline constexpr std::uint64_t kRegisterBase = U3vDevice::kUserRegistersStart;
-  static inline constexpr std::uint64_t kRegisterBlockSize = 0x44;
+  static inline constexpr std::uint64_t kRegisterBlockSize = 0x4C;
 
   static Result<std::unique_ptr<CameraDevice>> start(const u3v::SocketPaths& paths,
                                                      const CameraDeviceOptions& options,
@@ -129,6 +137,8 @@ class CameraDevice {
   std::uint16_t read(std::uint64_t offset, std::span<std::uint8_t> out);
   std::uint16_t write(std::uint64_t offset, std::span<const std::uint8_t> data);
   std::uint16_t write_register(std::uint64_t offset, std::uint32_t value);
+  // Width, Height, OffsetX or OffsetY, with mutex_ held.
+  std::uint16_t write_roi_register_locked(std::uint64_t reg, std::uint32_t value);
   std::uint32_t register_value(std::uint64_t offset) const;
   ExposureRequest request_locked() const;
   std::uint64_t payload_size_locked() const;

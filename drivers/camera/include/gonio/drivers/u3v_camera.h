@@ -66,6 +66,7 @@ class U3vCamera final : public Camera {
   Result<PixelFormat> pixel_format() override;
   Result<void> set_roi(const Roi& roi) override;
   Result<Roi> roi() override;
+  Result<RoiLimits> roi_limits() override;
 
   Result<Frame> grab(std::chrono::milliseconds timeout) override;
 

@@ -73,6 +73,7 @@ class FakeCamera final : public Camera {
   Result<PixelFormat> pixel_format() override;
   Result<void> set_roi(const Roi& roi) override;
   Result<Roi> roi() override;
+  Result<RoiLimits> roi_limits() override;
   Result<Frame> grab(std::chrono::milliseconds timeout) override;
 
   // What the frames show (see the header comment).
@@ -89,6 +90,7 @@ class FakeCamera final : public Camera {
 
  private:
   std::string describe() const;
+  RoiLimits limits() const;
   // A feature's setter: `value` checked against [lo, hi] (unit for the message), then
   // applied on the grid of `step` (0: as it is).
   Result<void> set_feature(std::string_view feature, double value, double lo, double hi,
