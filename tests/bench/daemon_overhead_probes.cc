@@ -63,11 +63,14 @@ Result<std::vector<ProbeFigure>> probe_geometry(const calibration::CalibrationSe
                         {}};
   ProbeFigure roi{"geometry: sample_roi (sample mask over the whole sensor, then the ROI)", {}};
   ProbeFigure mask{"geometry: Pipeline::sample_mask over the target's ROI", {}};
+  // No camera here: ROIs on any pixel (a camera's steps grow them by less than a step).
+  const calibration::CameraIntrinsics& camera = calibration.intrinsics;
+  const RoiLimits limits = RoiLimits::any(camera.width_px, camera.height_px);
   // Three passes over the targets, for more than one figure per target on a shared machine.
   for (int pass = 0; pass < 3; ++pass) {
     for (std::size_t k = 0; k < targets.size(); ++k) {
       auto t0 = Clock::now();
-      auto r = acquisition::sample_roi(*roi_pipeline, targets[k], roi_margin_px);
+      auto r = acquisition::sample_roi(*roi_pipeline, targets[k], limits, roi_margin_px);
       if (!r) return make_error(r.error());
       (pass == 0 && k == 0 ? first_roi : roi).seconds.add(seconds_since(t0));
       t0 = Clock::now();

@@ -19,9 +19,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The ROI alignment that cameras' Width/OffsetX increments allow (gonio-sim's: 16 and 2).
-constexpr int kRoiAlign = 16;
-
 // Wall time and the instrument's own time (the gantry's moves, the exposures) of a step.
 struct StepTimes {
   Clock::time_point start = Clock::now();
@@ -172,15 +169,16 @@ Result<Exposure> auto_exposed(InstrumentDevices& d, const AutoExposureOptions& o
                     o.min_s, o.max_s, level, t, o.low, o.high);
 }
 
-Roi aligned_roi(double u0, double v0, double u1, double v1, int margin, int width,
-                         int height) {
-  const auto down = [](int v) { return v / kRoiAlign * kRoiAlign; };
-  const auto up = [](int v) { return (v + kRoiAlign - 1) / kRoiAlign * kRoiAlign; };
-  int x0 = std::clamp(down(int(std::floor(u0)) - margin), 0, width - kRoiAlign);
-  int y0 = std::clamp(down(int(std::floor(v0)) - margin), 0, height - kRoiAlign);
-  int x1 = std::clamp(up(int(std::ceil(u1)) + margin), x0 + kRoiAlign, width);
-  int y1 = std::clamp(up(int(std::ceil(v1)) + margin), y0 + kRoiAlign, height);
-  return {x0, y0, x1 - x0, y1 - y0};
+// The region rules of the camera, with what was being done when they cannot be read.
+Result<RoiLimits> camera_roi_limits(drivers::Camera& camera, std::string_view what) {
+  auto limits = camera.roi_limits();
+  if (!limits) return make_error(std::move(limits).error().with_context(std::string(what)));
+  return limits;
+}
+
+// The camera's ROI holding [u0, u1) × [v0, v1) and `margin` pixels around.
+Roi roi_around(const RoiLimits& limits, double u0, double v0, double u1, double v1, int margin) {
+  return limits.enclosing(u0 - margin, v0 - margin, u1 + margin, v1 + margin);
 }
 
 // Where the chain puts the board's pattern and `border` squares around it, in pixels; false
@@ -214,6 +212,8 @@ Result<std::vector<GantryObservation>> capture_board(
     StepTimes& times, int* out_of_frame) {
   const GantryParameters& chain = o.gantry.initial;
   const CameraIntrinsics& camera = o.intrinsics.initial;
+  auto limits = camera_roi_limits(d.camera, what);
+  if (!limits) return make_error(std::move(limits).error());
   std::vector<GantryObservation> out;
   double exposure_s = o.board_exposure.initial_s;
   for (std::size_t k = 0; k < poses.size(); ++k) {
@@ -236,8 +236,7 @@ Result<std::vector<GantryObservation>> capture_board(
     }
     auto joints = move(d, target, times);
     if (!joints) return make_error(std::move(joints).error().with_context(label + ": moving"));
-    const Roi roi = aligned_roi(box[0], box[1], box[2], box[3], o.roi_margin_px,
-                                         camera.width_px, camera.height_px);
+    const Roi roi = roi_around(*limits, box[0], box[1], box[2], box[3], o.roi_margin_px);
     if (auto ok = d.camera.set_roi(roi); !ok) {
       return make_error(std::move(ok).error().with_context(label + ": ROI"));
     }
@@ -257,6 +256,8 @@ Result<std::vector<MirrorObservation>> capture_mirror(InstrumentDevices& d,
   const std::vector<Joints> poses =
       mirror_scan_poses(o.mirror_detector_deg, o.mirror_half_span_deg, o.mirror_step_deg);
   const CameraIntrinsics& camera = o.intrinsics.initial;
+  auto limits = camera_roi_limits(d.camera, "mirror scan");
+  if (!limits) return make_error(std::move(limits).error());
   GONIO_TRY(d.light.set_power_percent(o.mirror_lamp_percent));
   std::vector<MirrorObservation> out;
   double exposure_s = o.mirror_exposure.initial_s;
@@ -269,8 +270,7 @@ Result<std::vector<MirrorObservation>> capture_mirror(InstrumentDevices& d,
     auto joints = move(d, target, times);
     if (!joints) return make_error(std::move(joints).error().with_context(label + ": moving"));
     const int h = o.mirror_roi_half_px;
-    const Roi roi =
-        aligned_roi(u - h, v - h, u + h, v + h, 0, camera.width_px, camera.height_px);
+    const Roi roi = roi_around(*limits, u - h, v - h, u + h, v + h, 0);
     if (auto ok = d.camera.set_roi(roi); !ok) {
       return make_error(std::move(ok).error().with_context(label + ": ROI"));
     }
@@ -309,9 +309,14 @@ std::string_view to_string(Mount mount) {
   return "?";
 }
 
-Result<Roi> sample_roi(Pipeline& pipeline, const Joints& joints, int margin_px) {
+Result<Roi> sample_roi(Pipeline& pipeline, const Joints& joints, const RoiLimits& limits,
+                       int margin_px) {
   const CameraIntrinsics& c = pipeline.calibration().geometry.intrinsics;
   const int width = c.width_px, height = c.height_px;
+  if (width != limits.x.extent || height != limits.y.extent)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "the calibration's camera is {}×{} pixels, the camera's sensor {}×{}", width,
+                      height, limits.x.extent, limits.y.extent);
   auto mask = pipeline.sample_mask({0, 0, width, height}, joints);
   if (!mask) return make_error(std::move(mask).error());
   int u0 = width, v0 = height, u1 = -1, v1 = -1;
@@ -327,7 +332,7 @@ Result<Roi> sample_roi(Pipeline& pipeline, const Joints& joints, int margin_px) 
                       "the calibrated geometry puts no usable pixel on the sample at {}",
                       pose_text(joints));
   }
-  return aligned_roi(u0, v0, u1 + 1, v1 + 1, margin_px, width, height);
+  return roi_around(limits, u0, v0, u1 + 1, v1 + 1, margin_px);
 }
 
 std::vector<Joints> GeometricProcedureOptions::default_intrinsics_poses() {
@@ -476,7 +481,11 @@ Result<SensorCalibration> run_sensor_calibration(InstrumentDevices& d, const Mou
     const std::string where = fmt::format("the white standard at {}", pose_text(o.pose));
     auto joints = move(d, o.pose, times);
     if (!joints) return make_error(std::move(joints).error().with_context(where + ": moving"));
-    if (auto ok = d.camera.set_roi(o.roi); !ok) {
+    auto limits = camera_roi_limits(d.camera, where);
+    if (!limits) return make_error(std::move(limits).error());
+    const Roi& r = o.roi;
+    if (auto ok = d.camera.set_roi(limits->enclosing(r.x, r.y, r.x + r.width, r.y + r.height));
+        !ok) {
       return make_error(std::move(ok).error().with_context(where + ": ROI"));
     }
     auto dark =
@@ -556,6 +565,8 @@ Result<WhiteMeasurement> run_white_reference(InstrumentDevices& d, const MountRe
     if (!pipeline) return make_error(std::move(pipeline).error());
     auto planner = BracketPlanner::create(sensor, o.bracket, o.merge);
     if (!planner) return make_error(std::move(planner).error());
+    auto limits = camera_roi_limits(d.camera, "white reference");
+    if (!limits) return make_error(std::move(limits).error());
     GONIO_TRY(mount(Mount::kWhiteStandard));
     std::vector<WhiteFrame> frames;
     WhiteMeasurement out;
@@ -565,7 +576,7 @@ Result<WhiteMeasurement> run_white_reference(InstrumentDevices& d, const MountRe
           fmt::format("pose {} of {} ({})", k + 1, o.poses.size(), pose_text(o.poses[k]));
       auto joints = move(d, o.poses[k], times);
       if (!joints) return make_error(std::move(joints).error().with_context(label + ": moving"));
-      auto roi = sample_roi(*pipeline, *joints, o.roi_margin_px);
+      auto roi = sample_roi(*pipeline, *joints, *limits, o.roi_margin_px);
       if (!roi) return make_error(std::move(roi).error().with_context(label));
       if (auto ok = d.camera.set_roi(*roi); !ok) {
         return make_error(std::move(ok).error().with_context(label + ": ROI"));

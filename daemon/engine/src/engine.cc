@@ -213,7 +213,12 @@ Result<std::unique_ptr<RunEngine>> RunEngine::open(EngineOptions options) {
   // Identities, once: the runs' provenance and devices().
   auto cam_id = m.camera->identity();
   if (!cam_id) return make_error(std::move(cam_id).error().with_context("engine: the camera"));
-  m.full_sensor = {0, 0, cam_id->sensor_width, cam_id->sensor_height};
+  auto limits = m.camera->roi_limits();
+  if (!limits)
+    return make_error(std::move(limits).error().with_context("engine: the camera's ROI rules"));
+  m.roi_limits = *limits;
+  m.full_sensor = {limits->x.offset_min, limits->y.offset_min, limits->x.size_max(),
+                   limits->y.size_max()};
   m.identities.push_back(
       {"camera", cam_id->vendor, cam_id->model, cam_id->serial, cam_id->device_version});
   m.device_identities.push_back(device_info("camera", "camera", cam_id->vendor, cam_id->model,

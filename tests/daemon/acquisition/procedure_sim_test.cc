@@ -190,7 +190,9 @@ TEST_F(ProcedureOnGonioSim, CalibratesTheSimulatedInstrumentAndMeasuresTheSample
     auto moved = sim_.gantry().move_to(pair);
     ASSERT_TRUE(moved) << moved.error().message;
     const Joints joints = moved->final_position;
-    auto roi = sample_roi(*pipeline, joints);
+    auto limits = camera_->roi_limits();
+    ASSERT_TRUE(limits) << limits.error().message;
+    auto roi = sample_roi(*pipeline, joints, *limits);
     ASSERT_TRUE(roi) << roi.error().message;
     ASSERT_TRUE(camera_->set_roi(*roi));
     auto mask = pipeline->sample_mask(*roi, joints);

@@ -84,7 +84,10 @@ class WhiteCertificateOnGonioSim : public ::testing::Test {
     EXPECT_TRUE(moved) << moved.error().message;
     if (!moved) return a;
     const Joints joints = moved->final_position;
-    auto roi = sample_roi(*pipeline, joints);
+    auto limits = sim_.camera().roi_limits();
+    EXPECT_TRUE(limits) << limits.error().message;
+    if (!limits) return a;
+    auto roi = sample_roi(*pipeline, joints, *limits);
     EXPECT_TRUE(roi && sim_.camera().set_roi(*roi));
     if (!roi) return a;
     auto mask = pipeline->sample_mask(*roi, joints);

@@ -114,7 +114,7 @@ struct GeometricProcedureOptions {
 
 struct SensorProcedureOptions {
   kinematics::Joints pose{0, -45, 0, 0};            // the white standard at 0°/45°
-  Roi roi{576, 480, 128, 64};  // at the image centre
+  Roi roi{576, 480, 128, 64};  // at the image centre; grown to the camera's steps
   std::vector<double> dark_exposures_s = {0.001, 0.1, 1.0};
   int dark_frames_each = 4;  // pairs give the temporal variance
   // The photon-transfer series: from a pilot at pilot_s, the time t_full that fills the well;
@@ -179,10 +179,13 @@ Result<WhiteMeasurement> run_white_reference(InstrumentDevices& devices, const M
                                              const CaptureOptions& capture = {},
                                              const ProcedureLog& log = {});
 
-// The ROI (aligned to 16 pixels, `margin_px` around) of the pixels the pipeline uses at
-// `joints` by geometry alone (calibration::Pipeline::sample_mask over the whole sensor): where to read
-// the sample, or the standard. An error when no pixel is on it.
-Result<Roi> sample_roi(calibration::Pipeline& pipeline, const kinematics::Joints& joints, int margin_px = 16);
+// The smallest ROI the camera takes (`limits`, Camera::roi_limits()) that holds, with `margin_px`
+// around, the pixels the pipeline uses at `joints` by geometry alone
+// (calibration::Pipeline::sample_mask over the whole sensor): where to read the sample, or the
+// standard. An error when no pixel is on it, or when the calibration's camera is not the
+// camera's sensor.
+Result<Roi> sample_roi(calibration::Pipeline& pipeline, const kinematics::Joints& joints,
+                       const RoiLimits& limits, int margin_px = 16);
 
 // Geometric, sensor, white reference; then the sample is mounted again. The gantry must be
 // homed. The set's created_utc and id are filled by save().
