@@ -123,6 +123,25 @@ Result<std::string> TomlTable::string_or(std::string_view key, std::string fallb
   return string(key);
 }
 
+Result<std::vector<std::string>> TomlTable::strings_or(std::string_view key,
+                                                       std::vector<std::string> fallback) const {
+  const toml::node* node = table_->get(key);
+  if (node == nullptr) return fallback;
+  const toml::array* array = node->as_array();
+  if (array == nullptr)
+    return make_error(ErrorCode::kInvalidArgument, "{} = {}: must be an array of strings",
+                      where(key), describe(*node));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const toml::node& element = *array->get(i);
+    if (!element.is_string())
+      return make_error(ErrorCode::kInvalidArgument, "{}[{}] = {}: must be a string", where(key), i,
+                        describe(element));
+    out.push_back(element.as_string()->get());
+  }
+  return out;
+}
+
 Result<std::string> TomlTable::date_or(std::string_view key, std::string fallback) const {
   const toml::node* node = table_->get(key);
   if (node == nullptr) return fallback;

@@ -48,5 +48,23 @@ TEST(TomlReader, DefaultsApplyOnlyWhenAbsent) {
   EXPECT_THAT(missing.error().message, HasSubstr("name: required string is missing"));
 }
 
+TEST(TomlReader, ArraysOfStrings) {
+  auto doc = TomlTable::parse_string(
+      "names = [\"lab-gonio\", \"lab-gonio.example.org\"]\nnone = []\nmixed = [\"a\", 2]\n"
+      "one = \"a\"\n",
+      "t.toml");
+  ASSERT_TRUE(doc) << doc.error().message;
+  EXPECT_EQ(*doc->strings_or("names", {}),
+            (std::vector<std::string>{"lab-gonio", "lab-gonio.example.org"}));
+  EXPECT_TRUE(doc->strings_or("none", {"x"})->empty());
+  EXPECT_EQ(*doc->strings_or("absent", {"x"}), std::vector<std::string>{"x"});
+  auto mixed = doc->strings_or("mixed", {});
+  ASSERT_FALSE(mixed);
+  EXPECT_THAT(mixed.error().message, HasSubstr("t.toml:3: mixed[1] = 2: must be a string"));
+  auto one = doc->strings_or("one", {});
+  ASSERT_FALSE(one);
+  EXPECT_THAT(one.error().message, HasSubstr("one = \"a\": must be an array of strings"));
+}
+
 }  // namespace
 }  // namespace gonio

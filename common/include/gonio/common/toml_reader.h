@@ -42,6 +42,9 @@ class TomlTable {
   Result<std::string> string(std::string_view key) const;
   Result<std::string> string_or(std::string_view key, std::string fallback) const;
   Result<bool> boolean_or(std::string_view key, bool fallback) const;
+  // An array of strings; the error names the element that is not one.
+  Result<std::vector<std::string>> strings_or(std::string_view key,
+                                              std::vector<std::string> fallback) const;
   // A date, written as a TOML local date (2026-03-01) or a string: "YYYY-MM-DD" as written
   // (a string is not checked here).
   Result<std::string> date_or(std::string_view key, std::string fallback) const;
