@@ -48,6 +48,12 @@ TEST(ScpiProtocol, ParsesErrorEntries) {
   EXPECT_FALSE(parse_error_entry("-113 Undefined header"));
   EXPECT_FALSE(parse_error_entry("x,\"y\""));
   EXPECT_FALSE(parse_error_entry("-113,Undefined"));
+  // NR1: a sign and digits within an int; a code past it is a garbled reply, not wrapped.
+  EXPECT_EQ(parse_error_entry("+5,\"x\"")->code, 5);
+  EXPECT_EQ(parse_error_entry("-2147483648,\"x\"")->code, -2147483647 - 1);
+  EXPECT_FALSE(parse_error_entry("4294967183,\"x\""));
+  EXPECT_FALSE(parse_error_entry("99999999999999999999,\"x\""));
+  EXPECT_FALSE(parse_error_entry("--113,\"x\""));
 }
 
 TEST(ScpiProtocol, RejectsGarbledRepliesQuotingThem) {
@@ -76,6 +82,10 @@ TEST(ScpiProtocol, SplitsCommands) {
   EXPECT_EQ(c.header, "SOUR:POW");
   EXPECT_EQ(c.parameter, "42.5");
   EXPECT_EQ(split_command("*RST").parameter, "");
+  // A tab is white space around the line too, not an empty header.
+  const CommandLine t = split_command("\tSOUR:POW\t7 ");
+  EXPECT_EQ(t.header, "SOUR:POW");
+  EXPECT_EQ(t.parameter, "7");
 }
 
 }  // namespace

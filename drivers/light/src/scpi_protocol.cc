@@ -1,6 +1,7 @@
 #include "gonio/drivers/scpi_protocol.h"
 
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 
@@ -85,13 +86,17 @@ Result<ErrorEntry> parse_error_entry(std::string_view raw) {
   if (!line) return make_error(std::move(line).error());
   const auto comma = line->find(',');
   if (comma == std::string_view::npos) return malformed(kWhat, raw);
-  const std::string code_text(strip(line->substr(0, comma)));
-  char* end = nullptr;
-  const long code = std::strtol(code_text.c_str(), &end, 10);
-  if (code_text.empty() || end != code_text.c_str() + code_text.size()) return malformed(kWhat, raw);
+  // The code is SCPI's NR1: an optional sign and digits, within an int.
+  std::string_view code_text = strip(line->substr(0, comma));
+  if (!code_text.empty() && code_text.front() == '+') code_text.remove_prefix(1);
+  int code = 0;
+  const auto [end, ec] =
+      std::from_chars(code_text.data(), code_text.data() + code_text.size(), code);
+  if (code_text.empty() || ec != std::errc() || end != code_text.data() + code_text.size())
+    return malformed(kWhat, raw);
   const std::string_view text = strip(line->substr(comma + 1));
   if (text.size() < 2 || text.front() != '"' || text.back() != '"') return malformed(kWhat, raw);
-  return ErrorEntry{static_cast<int>(code), std::string(text.substr(1, text.size() - 2))};
+  return ErrorEntry{code, std::string(text.substr(1, text.size() - 2))};
 }
 
 bool keyword_matches(std::string_view keyword, std::string_view pattern) {
@@ -128,10 +133,16 @@ bool header_matches(std::string_view header, std::string_view pattern) {
 }
 
 CommandLine split_command(std::string_view raw) {
-  const std::string_view line = strip(raw);
+  // White space is a space or a tab, around the line as between header and parameter.
+  const auto trim = [](std::string_view s) {
+    const auto first = s.find_first_not_of(" \t\r\n");
+    if (first == std::string_view::npos) return std::string_view();
+    return s.substr(first, s.find_last_not_of(" \t\r\n") - first + 1);
+  };
+  const std::string_view line = trim(raw);
   const auto space = line.find_first_of(" \t");
   if (space == std::string_view::npos) return {std::string(line), ""};
-  return {std::string(line.substr(0, space)), std::string(strip(line.substr(space + 1)))};
+  return {std::string(line.substr(0, space)), std::string(trim(line.substr(space + 1)))};
 }
 
 std::string format_error_entry(const ErrorEntry& entry) {
