@@ -27,3 +27,7 @@ gonio_add_fuzzer(genicam_xml_fuzz SOURCES genicam_xml_fuzz.cc DEPS gonio::genica
 gonio_add_fuzzer(u3v_packets_fuzz SOURCES u3v_packets_fuzz.cc DEPS gonio::u3v)
 gonio_add_fuzzer(sample_file_fuzz SOURCES sample_file_fuzz.cc DEPS gonio::brdf)
 gonio_add_fuzzer(calibration_json_fuzz SOURCES calibration_json_fuzz.cc DEPS gonio::calibration)
+gonio_add_fuzzer(zaber_protocol_fuzz SOURCES zaber_protocol_fuzz.cc DEPS gonio::zaber)
+gonio_add_fuzzer(scpi_protocol_fuzz SOURCES scpi_protocol_fuzz.cc DEPS gonio::light)
+gonio_add_fuzzer(sse_stream_fuzz SOURCES sse_stream_fuzz.cc DEPS gonio::api_client)
+gonio_add_fuzzer(api_requests_fuzz SOURCES api_requests_fuzz.cc DEPS gonio::api gonio::plan)
