@@ -96,7 +96,9 @@ void add_global_options(CLI::App& app, CommandLine& c) {
   app.add_option("--url", c.client.url,
                  "the daemon's address, http://HOST:PORT (default: from "
                  "the state dir's endpoint file)");
-  app.add_option("--token-file", c.client.token_file, "the token file (default STATE_DIR/token)");
+  app.add_option("--token-file", c.client.token_file,
+                 "the token file (default STATE_DIR/token; commands that only read fall back "
+                 "to STATE_DIR/read-token)");
   app.add_option("--state-dir", c.client.state_dir,
                  "goniod's state dir (default $GONIOD_STATE_DIR, else /var/lib/goniod)");
   app.add_flag("--json", c.json, "print one JSON document on stdout instead of text");

@@ -35,13 +35,14 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
-#include "gonio/goniod/daemon_config.h"
 #include "gonio/api/server.h"
-#include "gonio/common/logfmt.h"
 #include "gonio/api/token.h"
+#include "gonio/common/logfmt.h"
 #include "gonio/engine/engine.h"
 #include "gonio/engine/events.h"
+#include "gonio/goniod/daemon_config.h"
 
 namespace {
 
@@ -137,8 +138,10 @@ int check_config(const std::string& path, const gonio::api::DaemonOverrides& ove
   }
   int status = 0;
   std::string token_note;
-  if (fs::exists(config->token_file)) {
-    if (auto t = gonio::api::read_token(config->token_file); !t) {
+  for (auto [file, kind] : {std::pair{config->token_file, gonio::api::TokenKind::kControl},
+                            std::pair{config->read_token_file, gonio::api::TokenKind::kRead}}) {
+    if (!fs::exists(file)) continue;
+    if (auto t = gonio::api::read_token(file, kind); !t) {
       std::fprintf(stderr, "%s\n", t.error().message.c_str());
       status = 1;
     }
@@ -182,6 +185,8 @@ int serve(const std::string& path, const gonio::api::DaemonOverrides& overrides)
   if (!lock) return fail(lock.error().message);
   auto token = gonio::api::ensure_token(config->token_file);
   if (!token) return fail(token.error().message);
+  auto read_token = gonio::api::ensure_token(config->read_token_file, gonio::api::TokenKind::kRead);
+  if (!read_token) return fail(read_token.error().message);
 
   const std::string endpoint = config->endpoint_file();
   std::error_code ec;
@@ -194,6 +199,8 @@ int serve(const std::string& path, const gonio::api::DaemonOverrides& overrides)
   so.listen = config->listen;
   so.port = config->port;
   so.token = *token;
+  so.read_token = *read_token;
+  so.host_names = config->host_names;
   so.max_request_bytes = config->max_request_bytes;
   so.store_path = (*engine)->store_path().empty() ? store_path : (*engine)->store_path();
   auto server = std::make_unique<gonio::api::ApiServer>(**engine, so);
@@ -201,7 +208,7 @@ int serve(const std::string& path, const gonio::api::DaemonOverrides& overrides)
   if (config->listen != "127.0.0.1" && config->listen != "::1" && config->listen != "localhost")
     spdlog::warn(
         "event=listen_not_loopback listen={} note=\"the API is reachable from other "
-        "hosts; GETs need no token\"",
+        "hosts, and its tokens travel in clear text without TLS in front (docs/api.md)\"",
         config->listen);
   if (auto written = write_atomically(endpoint, server->url() + "\n"); !written) {
     server->stop();

@@ -163,6 +163,7 @@ TEST(GoniodKill, RunKilledOver20TimesMatchesAnUninterruptedRunExactly) {
     httplib::Client http(goniod->url());
     http.set_connection_timeout(5s);
     http.set_read_timeout(30s);
+    http.set_bearer_token_auth(d.token());
     // The run's done count when this daemon first shows it.
     int done_at_start = -1;
     const int need = kMinKills - kills;
@@ -205,6 +206,7 @@ TEST(GoniodKill, RunKilledOver20TimesMatchesAnUninterruptedRunExactly) {
     ASSERT_TRUE(goniod->running()) << goniod->log();
     // Did the target being measured commit before the kill? The new daemon's done count says.
     httplib::Client again(goniod->url());
+    again.set_bearer_token_auth(d.token());
     if (auto s = get_json(again, "/api/v1/status")) {
       const Seen now = seen_of(*s);
       if (now.run_current && last.done >= 0 && now.done > last.done) ++committed_by_kill;

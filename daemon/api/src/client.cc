@@ -211,11 +211,14 @@ Result<std::string> read_endpoint(const std::string& state_dir) {
   return url;
 }
 
-Result<std::string> read_client_token(const std::string& path) {
-  auto text = slurp(path, ErrorCode::kRefused,
-                    " (only who can read the token may drive the instrument, and goniod keeps "
-                    "it readable by its own user alone (mode 0600): run gonioctl as that user, "
-                    "e.g. `sudo -u goniod gonioctl ...`, or give --token-file)");
+Result<std::string> read_client_token(const std::string& path, bool read_token) {
+  auto text =
+      slurp(path, ErrorCode::kRefused,
+            read_token ? " (the read token lets its readers watch: goniod's user, and the group "
+                         "its owner opens it to with chmod 640 and chgrp)"
+                       : " (only who can read the token may drive the instrument, and goniod "
+                         "keeps it readable by its own user alone (mode 0600): run gonioctl as "
+                         "that user, e.g. `sudo -u goniod gonioctl ...`, or give --token-file)");
   if (!text) return make_error(std::move(text).error());
   const std::string token(trim(*text));
   if (token.size() != kTokenDigits)
@@ -262,12 +265,24 @@ ApiResult<std::string> Client::url() const {
   return *url;
 }
 
-ApiResult<std::string> Client::token() const {
-  const std::string path =
-      options_.token_file.empty() ? state_dir_of(options_) + "/token" : options_.token_file;
-  auto token = read_client_token(path);
-  if (!token) return fail(std::move(token).error());
-  return *token;
+ApiResult<std::string> Client::token(bool control) const {
+  if (!options_.token_file.empty()) {
+    auto token = read_client_token(options_.token_file);
+    if (!token) return fail(std::move(token).error());
+    return *token;
+  }
+  // The control token when it can be read; a reading call makes do with the read token.
+  const std::string dir = state_dir_of(options_);
+  auto token = read_client_token(dir + "/token");
+  if (token || control) {
+    if (!token) return fail(std::move(token).error());
+    return *token;
+  }
+  auto read = read_client_token(dir + "/read-token", true);
+  if (!read)
+    return fail(Error{read.error().code,
+                      fmt::format("{}; and {}", token.error().message, read.error().message)});
+  return *read;
 }
 
 ApiResult<Client::Reply> Client::send(const std::string& method, const std::string& path,
@@ -284,17 +299,21 @@ ApiResult<Client::Reply> Client::send(const std::string& method, const std::stri
   http.set_tcp_nodelay(true);
   http.set_write_timeout(options_.read_timeout);
   httplib::Headers headers = {{"Accept", "application/json"}};
-  if (method == "POST") {
-    auto token = this->token();
-    if (!token) return fail(std::move(token).error());
-    http.set_bearer_token_auth(*token);
-  }
+  // A call that changes something needs the control token before it is sent; a reading call
+  // without a readable token is sent without one, so that a daemon that is down says so, and
+  // the daemon's 401 then says what the token's file did.
+  auto token = this->token(method == "POST");
+  if (!token && method == "POST") return fail(std::move(token).error());
+  if (token) http.set_bearer_token_auth(*token);
   httplib::Result result = method != "POST" ? http.Get(path, headers)
                            : body           ? http.Post(path, headers, *body, "application/json")
                                             : http.Post(path, headers);
   if (!result) return fail(transport_error(result.error(), *base, request, options_, read_timeout));
-  if (result->status >= 400)
-    return fail(error_from_answer(result->status, result->body, request, *base));
+  if (result->status >= 400) {
+    ApiError e = error_from_answer(result->status, result->body, request, *base);
+    if (result->status == 401 && !token) e.message += " (" + token.error().message + ")";
+    return fail(std::move(e));
+  }
   return Reply{result->status, result->get_header_value("Content-Type"), result->body};
 }
 
@@ -471,9 +490,11 @@ ApiResult<void> Client::follow_events(const EventStreamOptions& options,
       else if (options.since)
         path += fmt::format("?since={}", *options.since);
       const std::string request = "GET " + path;
+      auto token = this->token(false);
       httplib::Client http(*base);
       http.set_connection_timeout(options_.connect_timeout);
       http.set_read_timeout(options.read_timeout);
+      if (token) http.set_bearer_token_auth(*token);
       int status = 0;
       std::string content_type, error_body;
       bool overflow = false;
@@ -512,7 +533,11 @@ ApiResult<void> Client::follow_events(const EventStreamOptions& options,
                                           "not an event stream",
                                           *base, request),
                               status));
-      if (status >= 400) return fail(error_from_answer(status, error_body, request, *base));
+      if (status >= 400) {
+        ApiError e = error_from_answer(status, error_body, request, *base);
+        if (status == 401 && !token) e.message += " (" + token.error().message + ")";
+        return fail(std::move(e));
+      }
       if (status != 0 && (status != 200 || content_type.rfind("text/event-stream", 0) != 0))
         return fail(api_error(
             ErrorCode::kProtocol,

@@ -37,6 +37,13 @@ Result<void> ServerOptions::validate() const {
     return make_error(ErrorCode::kInvalidArgument,
                       "server: token: {} characters, expected {} hex digits", token.size(),
                       kTokenHexDigits);
+  if (read_token.size() != kTokenHexDigits)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "server: read token: {} characters, expected {} hex digits",
+                      read_token.size(), kTokenHexDigits);
+  if (token_matches(token, read_token))
+    return make_error(ErrorCode::kInvalidArgument,
+                      "server: the read token is the control token; they must differ");
   if (port < 0 || port > 65535)
     return make_error(ErrorCode::kInvalidArgument, "server: port = {}: must be in [0, 65535]",
                       port);
@@ -63,7 +70,7 @@ Result<void> ServerOptions::validate() const {
 
 // ---- routing ---------------------------------------------------------------------------
 
-const std::vector<ApiServer::Impl::Route>& ApiServer::Impl::routes() const {
+const std::vector<ApiServer::Impl::Route>& ApiServer::Impl::routes() {
   static const std::vector<Route> kRoutes = {
       {"GET", "/api/v1/status", {}, &Impl::get_status},
       {"GET", "/api/v1/devices", {}, &Impl::get_devices},
@@ -88,11 +95,19 @@ const std::vector<ApiServer::Impl::Route>& ApiServer::Impl::routes() const {
   return kRoutes;
 }
 
-bool ApiServer::Impl::authorized(const httplib::Request& req, std::string* why) const {
+std::vector<std::pair<std::string, std::string>> ApiServer::route_table() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const Impl::Route& r : Impl::routes())
+    out.emplace_back(std::string(r.method), std::string(r.pattern));
+  return out;
+}
+
+ApiServer::Impl::Access ApiServer::Impl::access(const httplib::Request& req,
+                                                std::string* why) const {
   const std::string header = req.get_header_value("Authorization");
   if (header.empty()) {
     *why = "missing Authorization header (Bearer token)";
-    return false;
+    return Access::kNone;
   }
   constexpr std::string_view kScheme = "bearer ";
   if (header.size() < kScheme.size() ||
@@ -100,15 +115,94 @@ bool ApiServer::Impl::authorized(const httplib::Request& req, std::string* why) 
         return a == std::tolower(static_cast<unsigned char>(b));
       })) {
     *why = "Authorization is not a Bearer token";
-    return false;
+    return Access::kNone;
   }
   std::string_view given = std::string_view(header).substr(kScheme.size());
   while (!given.empty() && given.front() == ' ')
     given.remove_prefix(1);
   while (!given.empty() && given.back() == ' ')
     given.remove_suffix(1);
-  if (!token_matches(options.token, given)) {
-    *why = "wrong token";
+  // Both compared, whichever matches, so that the time taken says nothing of which it was.
+  const bool is_control = token_matches(options.token, given);
+  const bool is_read = token_matches(options.read_token, given);
+  if (is_control) return Access::kControl;
+  if (is_read) return Access::kRead;
+  *why = "wrong token";
+  return Access::kNone;
+}
+
+namespace {
+
+// The host part of a Host header: "[::1]:8470" → "::1", "lab:8470" → "lab", lower case.
+std::string host_of(std::string_view header) {
+  std::string_view host = header;
+  if (!host.empty() && host.front() == '[') {
+    const auto close = host.find(']');
+    host = close == std::string_view::npos ? host.substr(1) : host.substr(1, close - 1);
+  } else if (const auto colon = host.rfind(':'); colon != std::string_view::npos) {
+    host = host.substr(0, colon);
+  }
+  std::string out(host);
+  for (char& c : out)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+}  // namespace
+
+bool ApiServer::Impl::host_allowed(const httplib::Request& req, std::string* why) const {
+  if (!req.has_header("Host")) {
+    *why = "no Host header";
+    return false;
+  }
+  const std::string host = host_of(req.get_header_value("Host"));
+  const auto named = [&](std::string_view name) {
+    return host == host_of(name.find(':') != std::string_view::npos && name.front() != '['
+                               ? "[" + std::string(name) + "]"
+                               : std::string(name));
+  };
+  if (named("localhost") || named("127.0.0.1") || named("::1") || named(options.listen))
+    return true;
+  for (const std::string& name : options.host_names)
+    if (named(name)) return true;
+  *why = fmt::format("Host \"{}\" is not a name of this server", logfmt_value(host));
+  return false;
+}
+
+bool ApiServer::Impl::admitted(const httplib::Request& req, httplib::Response& res,
+                               const Route& route, const httplib::ContentReader* reader) const {
+  std::string why;
+  if (!host_allowed(req, &why)) {
+    discard_body(req, res, reader);
+    spdlog::warn("event=misdirected method={} path={} remote={} reason={}", req.method,
+                 logfmt_value(req.path), logfmt_value(req.remote_addr), logfmt_value(why));
+    send_error(res, 421, "misdirected_request",
+               fmt::format("{}; goniod answers to localhost, its listen address and the names "
+                           "of [daemon] host_names",
+                           why));
+    return false;
+  }
+  const Access granted = access(req, &why);
+  if (granted == Access::kNone) {
+    discard_body(req, res, reader);
+    spdlog::warn("event=unauthorized method={} path={} remote={} reason={}", req.method,
+                 logfmt_value(req.path), logfmt_value(req.remote_addr), logfmt_value(why));
+    res.set_header("WWW-Authenticate", "Bearer realm=\"goniod\"");
+    send_error(res, 401, "unauthorized",
+               fmt::format("{} {}: {}; requests need \"Authorization: Bearer <token>\" with the "
+                           "read token (<state_dir>/read-token) or, to change anything, the "
+                           "control token (<state_dir>/token)",
+                           req.method, logfmt_value(req.path), why));
+    return false;
+  }
+  if (route.method == "POST" && granted != Access::kControl) {
+    discard_body(req, res, reader);
+    spdlog::warn("event=forbidden method={} path={} remote={} reason=\"read token\"", req.method,
+                 logfmt_value(req.path), logfmt_value(req.remote_addr));
+    send_error(res, 403, "forbidden",
+               fmt::format("{} {}: the read token may only read; this needs the control token "
+                           "(<state_dir>/token)",
+                           req.method, logfmt_value(req.path)));
     return false;
   }
   return true;
@@ -144,19 +238,7 @@ void ApiServer::Impl::dispatch(const httplib::Request& req, httplib::Response& r
     return;
   }
 
-  if (route->method == "POST") {
-    std::string why;
-    if (!authorized(req, &why)) {
-      discard_body(req, res, reader);
-      spdlog::warn("event=unauthorized method={} path={} remote={} reason={}", req.method,
-                   logfmt_value(req.path), logfmt_value(req.remote_addr), logfmt_value(why));
-      res.set_header("WWW-Authenticate", "Bearer realm=\"goniod\"");
-      return send_error(res, 401, "unauthorized",
-                        fmt::format("{} {}: {}; POST requests need \"Authorization: Bearer "
-                                    "<token>\" with the token of <state_dir>/token",
-                                    req.method, req.path, why));
-    }
-  }
+  if (!admitted(req, res, *route, reader)) return;
 
   Call call{req, res, std::move(params), {}, {}};
   auto query = parse_query(req.target);

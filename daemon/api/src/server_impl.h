@@ -96,11 +96,21 @@ struct ApiServer::Impl {
   void install_handlers();
   Result<void> bind();
   void stop();
-  const std::vector<Route>& routes() const;
+  static const std::vector<Route>& routes();
   // Every request of every method comes here (`reader` null for those without a body).
   void dispatch(const httplib::Request& req, httplib::Response& res,
                 const httplib::ContentReader* reader);
-  bool authorized(const httplib::Request& req, std::string* why) const;
+  // What the request's bearer token allows (kNone, with the reason in `why`).
+  enum class Access { kNone, kRead, kControl };
+  Access access(const httplib::Request& req, std::string* why) const;
+  // Whether the Host header names this server (a listen name, a loopback name or one of
+  // options.host_names): a page of another site that rebinds its name to this address
+  // sends its own name.
+  bool host_allowed(const httplib::Request& req, std::string* why) const;
+  // The checks before a route runs: the Host, then the token the route needs; false when a
+  // response was sent.
+  bool admitted(const httplib::Request& req, httplib::Response& res, const Route& route,
+                const httplib::ContentReader* reader) const;
 
   // server_control.cc
   void get_status(Call& call);

@@ -93,7 +93,7 @@ bool token_matches(std::string_view expected, std::string_view given) {
   return sink == 0 && !expected.empty();
 }
 
-Result<std::string> read_token(const std::string& path) {
+Result<std::string> read_token(const std::string& path, TokenKind kind) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) {
     if (errno == ELOOP)
@@ -111,8 +111,15 @@ Result<std::string> read_token(const std::string& path) {
     ::close(fd);
     return make_error(ErrorCode::kInvalidArgument, "token file {}: not a regular file", path);
   }
-  if ((st.st_mode & 077) != 0) {
+  // The control token is its owner's alone; the read token may be read by a group too.
+  const mode_t refused = kind == TokenKind::kRead ? 037 : 077;
+  if ((st.st_mode & refused) != 0) {
     ::close(fd);
+    if (kind == TokenKind::kRead)
+      return make_error(ErrorCode::kInvalidArgument,
+                        "read token file {}: mode {:04o} lets others read it or a group write "
+                        "it; its owner reads and writes it, a group may read it (chmod 640 {})",
+                        path, st.st_mode & 07777, path);
     return make_error(ErrorCode::kInvalidArgument,
                       "token file {}: mode {:04o} lets group or others read or write it; only "
                       "its owner may (chmod 600 {})",
@@ -143,10 +150,10 @@ Result<std::string> read_token(const std::string& path) {
   return std::string(text);
 }
 
-Result<std::string> ensure_token(const std::string& path) {
+Result<std::string> ensure_token(const std::string& path, TokenKind kind) {
   if (path.empty()) return make_error(ErrorCode::kInvalidArgument, "token file: no path given");
   struct stat st {};
-  if (::lstat(path.c_str(), &st) == 0) return read_token(path);
+  if (::lstat(path.c_str(), &st) == 0) return read_token(path, kind);
   if (errno != ENOENT) return os_error("stat", path, errno);
 
   const fs::path file(path);
@@ -172,7 +179,7 @@ Result<std::string> ensure_token(const std::string& path) {
   const int err = errno;
   ::unlink(temp.c_str());
   if (linked != 0) {
-    if (err == EEXIST) return read_token(path);
+    if (err == EEXIST) return read_token(path, kind);
     return os_error(fmt::format("link {}", temp), path, err);
   }
   GONIO_TRY(fsync_dir(dir.string(), path));

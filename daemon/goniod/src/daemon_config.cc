@@ -332,10 +332,15 @@ void parse_paths(const TomlTable& d, const DaemonOverrides& overrides, const fs:
   e.state_dir = state_dir;
   e.store_path = (fs::path(state_dir) / "gonio.sqlite").string();
   e.calibration_path = (fs::path(state_dir) / "calibration" / "calibration.json").string();
-  std::string token_file;
-  if (problems.take(d.string_or("token_file", ""), token_file))
-    c.token_file = token_file.empty() ? (fs::path(state_dir) / "token").string()
-                                      : resolve(token_file, state_dir);
+  for (auto [key, name, out] : {std::tuple{"token_file", "token", &c.token_file},
+                                std::tuple{"read_token_file", "read-token", &c.read_token_file}}) {
+    std::string file;
+    if (problems.take(d.string_or(key, ""), file))
+      *out = file.empty() ? (fs::path(state_dir) / name).string() : resolve(file, state_dir);
+  }
+  if (!c.token_file.empty() && c.token_file == c.read_token_file)
+    problems.add("{} = \"{}\": the read token needs a file of its own, not the control token's",
+                 d.where("read_token_file"), c.read_token_file);
 }
 
 // The server: its address, port, request limit and log level.
@@ -357,6 +362,16 @@ void parse_server(const TomlTable& d, const DaemonOverrides& overrides, DaemonCo
     c.port = *overrides.port;
   } else {
     problems.take(d.integer_in("port", kDefaultPort, 0, 65535), c.port);
+  }
+  if (problems.take(d.strings_or("host_names", {}), c.host_names)) {
+    for (std::size_t i = 0; i < c.host_names.size(); ++i) {
+      const std::string& name = c.host_names[i];
+      const bool ipv6 = name.find(':') != std::string::npos;
+      if (name.empty() || name.find_first_of(" /[]@") != std::string::npos ||
+          (ipv6 && !valid_listen_address(name)))
+        problems.add("{}[{}] = \"{}\": must be a host name or an address, without a port",
+                     d.where("host_names"), i, name);
+    }
   }
   problems.take(
       d.integer_in("max_request_bytes", static_cast<std::int64_t>(kDefaultMaxRequestBytes), 1024,
@@ -438,8 +453,8 @@ tl::expected<DaemonConfig, ConfigProblems> parse(const TomlTable& doc,
   const TomlTable& d = *daemon_table;
   check_known(d,
               {"instrument", "instrument_name", "state_dir", "listen", "port", "token_file",
-               "max_request_bytes", "log_level", "resume_on_start", "home_on_start", "store", "run",
-               "suspenders", "pipeline", "calibration"},
+               "read_token_file", "host_names", "max_request_bytes", "log_level", "resume_on_start",
+               "home_on_start", "store", "run", "suspenders", "pipeline", "calibration"},
               problems);
   parse_paths(d, overrides, fs::path(c.origin).parent_path(), c, problems);
   parse_server(d, overrides, c, problems);
@@ -490,6 +505,14 @@ std::string describe(const DaemonConfig& c) {
   line("state dir",
        e.state_dir + (fs::exists(e.state_dir, ec) ? "" : " (absent: created at start)"));
   line("token", c.token_file + (fs::exists(c.token_file, ec) ? "" : " (absent: created at start)"));
+  line("read token", c.read_token_file +
+                         (fs::exists(c.read_token_file, ec) ? "" : " (absent: created at start)"));
+  if (!c.host_names.empty()) {
+    std::string names;
+    for (const std::string& n : c.host_names)
+      names += (names.empty() ? "" : ", ") + n;
+    line("host names", names + " (besides localhost and the listen address)");
+  }
   line("store", fmt::format("{} (retention {}, reserve {} MB)", e.store_path,
                             store::to_string(e.store.retention), e.store.reserve_bytes >> 20));
   line("instrument", fmt::format("{} from {} (sha256 {})", e.instrument_name, c.instrument_path,

@@ -258,6 +258,9 @@ StateDir::StateDir(const std::string& url) {
   write_file(dir.file("endpoint"), url + "\n");
   write_file(dir.file("token"), token + "\n");
   ::chmod(dir.file("token").c_str(), 0600);
+  read_token = "fedcba9876543210fedcba9876543210fedcba9876543210fedcba9876543210";
+  write_file(dir.file("read-token"), read_token + "\n");
+  ::chmod(dir.file("read-token").c_str(), 0640);
 }
 
 int unused_port() {

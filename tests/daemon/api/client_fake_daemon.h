@@ -114,11 +114,11 @@ class FakeDaemon {
 };
 
 // A state dir as goniod leaves it: `endpoint` with the daemon's address, `token` with 64
-// hexadecimal digits (mode 0600).
+// hexadecimal digits (mode 0600), `read-token` with others (mode 0640, opened to a group).
 struct StateDir {
   explicit StateDir(const std::string& url);
   TempDir dir;
-  std::string token;
+  std::string token, read_token;
   const std::string& path() const { return dir.path(); }
 };
 

@@ -29,9 +29,11 @@ struct SseEvent {
 // (the WHATWG format: blocks ended by an empty line, ':' comments, field: value lines).
 class SseReader {
  public:
-  SseReader(int port, httplib::Headers headers, std::string path = "/api/v1/events")
+  SseReader(int port, const std::string& token, httplib::Headers headers,
+            std::string path = "/api/v1/events")
       : client_("127.0.0.1", port) {
     client_.set_read_timeout(std::chrono::seconds(30));
+    client_.set_bearer_token_auth(token);
     thread_ = std::thread([this, headers = std::move(headers), path = std::move(path)] {
       auto r = client_.Get(path, headers, [this](const char* data, std::size_t n) {
         std::lock_guard lock(mutex_);
@@ -140,7 +142,7 @@ class Events : public ServerTest {
 TEST_F(Events, PublishedEventsArriveInOrderThenLive) {
   for (int k = 1; k <= 3; ++k)
     bus().publish(event(k == 2 ? "state" : "progress", k));
-  SseReader reader(server_->port(), {});
+  SseReader reader(server_->port(), read_token_, {});
   ASSERT_TRUE(reader.wait_for_events(3)) << reader.text();
   for (int k = 4; k <= 6; ++k)
     bus().publish(event("progress", k));
@@ -164,9 +166,9 @@ TEST_F(Events, PublishedEventsArriveInOrderThenLive) {
 TEST_F(Events, ResumesAfterLastEventIdOrSince) {
   for (int k = 1; k <= 5; ++k)
     bus().publish(event("progress", k));
-  SseReader reconnect(server_->port(), {{"Last-Event-ID", "3"}});
+  SseReader reconnect(server_->port(), read_token_, {{"Last-Event-ID", "3"}});
   ASSERT_TRUE(reconnect.wait_for_events(2)) << reconnect.text();
-  SseReader since(server_->port(), {}, "/api/v1/events?since=4");
+  SseReader since(server_->port(), read_token_, {}, "/api/v1/events?since=4");
   ASSERT_TRUE(since.wait_for_events(1)) << since.text();
   bus().publish(event("progress", 6));
   ASSERT_TRUE(reconnect.wait_for_events(3));
@@ -182,7 +184,7 @@ TEST_F(Events, ResumesAfterLastEventIdOrSince) {
 }
 
 TEST_F(Events, KeepAliveCommentsWhenQuiet) {
-  SseReader reader(server_->port(), {});
+  SseReader reader(server_->port(), read_token_, {});
   ASSERT_TRUE(reader.wait_for_text(": keep-alive\n\n")) << reader.text();
   EXPECT_TRUE(reader.events().empty());
 }
@@ -200,7 +202,8 @@ TEST_F(Events, BadResumePointsAre400) {
 
 TEST_F(Events, StreamsBeyondTheLimitAre503AndTheirSlotsComeBack) {
   {
-    SseReader a(server_->port(), {}), b(server_->port(), {}), c(server_->port(), {});
+    SseReader a(server_->port(), read_token_, {}), b(server_->port(), read_token_, {}),
+        c(server_->port(), read_token_, {});
     ASSERT_TRUE(a.wait_for_text("goniod events") && b.wait_for_text("goniod events") &&
                 c.wait_for_text("goniod events"));
     auto fourth = http().Get("/api/v1/events");
@@ -212,14 +215,14 @@ TEST_F(Events, StreamsBeyondTheLimitAre503AndTheirSlotsComeBack) {
   // The three readers hung up; the server notices at its next write (a keep-alive).
   ASSERT_TRUE(gonio::testing::wait_until(
       [&] {
-        SseReader again(server_->port(), {});
+        SseReader again(server_->port(), read_token_, {});
         return again.wait_for_text("goniod events", milliseconds(500));
       },
       milliseconds(10000)));
 }
 
 TEST_F(Events, StopEndsStreamsWithTheirFinalChunk) {
-  SseReader reader(server_->port(), {});
+  SseReader reader(server_->port(), read_token_, {});
   ASSERT_TRUE(reader.wait_for_text("goniod events"));
   server_->stop();
   ASSERT_TRUE(reader.wait_done());
@@ -230,7 +233,7 @@ TEST_F(Events, StopEndsStreamsWithTheirFinalChunk) {
 
 TEST_F(Events, AClosedBusEndsTheStream) {
   bus().publish(event("fault", 1));
-  SseReader reader(server_->port(), {});
+  SseReader reader(server_->port(), read_token_, {});
   ASSERT_TRUE(reader.wait_for_events(1));
   bus().close();
   ASSERT_TRUE(reader.wait_done());
@@ -245,7 +248,7 @@ class LostEvents : public Events {
 TEST_F(LostEvents, AGapIsReportedAsALostEventFirst) {
   for (int k = 1; k <= 10; ++k)
     bus().publish(event("progress", k));  // the bus keeps 7..10
-  SseReader reader(server_->port(), {{"Last-Event-ID", "2"}});
+  SseReader reader(server_->port(), read_token_, {{"Last-Event-ID", "2"}});
   ASSERT_TRUE(reader.wait_for_events(5)) << reader.text();
   const auto events = reader.events();
   ASSERT_EQ(events.size(), 5u);
@@ -260,7 +263,7 @@ TEST_F(LostEvents, AGapIsReportedAsALostEventFirst) {
     EXPECT_EQ(events[static_cast<std::size_t>(k - 6)].id, std::to_string(k));
 
   // Nothing lost: no such event.
-  SseReader fresh(server_->port(), {{"Last-Event-ID", "8"}});
+  SseReader fresh(server_->port(), read_token_, {{"Last-Event-ID", "8"}});
   ASSERT_TRUE(fresh.wait_for_events(2));
   EXPECT_EQ(fresh.events()[0].id, "9");
 }
@@ -268,7 +271,7 @@ TEST_F(LostEvents, AGapIsReportedAsALostEventFirst) {
 TEST_F(LostEvents, ANumberFromAnEarlierDaemonRestartsTheCount) {
   bus().publish(event("state", 1));
   bus().publish(event("state", 2));
-  SseReader reader(server_->port(), {{"Last-Event-ID", "500"}});
+  SseReader reader(server_->port(), read_token_, {{"Last-Event-ID", "500"}});
   ASSERT_TRUE(reader.wait_for_events(3)) << reader.text();
   const auto events = reader.events();
   EXPECT_EQ(events[0].event, "lost");

@@ -33,17 +33,20 @@ class ServerTest : public ::testing::Test {
  protected:
   explicit ServerTest(std::size_t event_capacity = 4096) : control_(event_capacity) {}
 
-  // Starts the server with `options` (port and token are set here).
+  // Starts the server with `options` (port and tokens are set here). http() sends the read
+  // token unless a request gives its own Authorization (auth(): the control token).
   void start(ServerOptions options = {}) {
     options.listen = "127.0.0.1";
     options.port = 0;
     options.token = token_;
+    options.read_token = read_token_;
     server_ = std::make_unique<ApiServer>(control_, options);
     auto started = server_->start();
     ASSERT_TRUE(started) << started.error().message;
     ASSERT_GT(server_->port(), 0);
     client_ = std::make_unique<httplib::Client>("127.0.0.1", server_->port());
     client_->set_read_timeout(std::chrono::seconds(20));
+    client_->set_bearer_token_auth(read_token_);
   }
   void SetUp() override { start(); }
 
@@ -51,6 +54,7 @@ class ServerTest : public ::testing::Test {
   httplib::Client& http() { return *client_; }
 
   std::string token_ = *generate_token();
+  std::string read_token_ = *generate_token();
   FakeControl control_;
   std::unique_ptr<ApiServer> server_;
   std::unique_ptr<httplib::Client> client_;

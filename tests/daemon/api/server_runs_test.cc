@@ -279,10 +279,12 @@ TEST(RunsWithoutStore, NoStoreMeansNoRunsYet) {
   ServerOptions o;
   o.port = 0;
   o.token = *generate_token();
+  o.read_token = *generate_token();
   o.store_path = dir.file("absent.sqlite");
   ApiServer server(control, o);
   ASSERT_TRUE(server.start());
   httplib::Client http("127.0.0.1", server.port());
+  http.set_bearer_token_auth(o.read_token);
   auto list = http.Get("/api/v1/runs");
   ASSERT_TRUE(list);
   EXPECT_EQ(list->status, 200);

@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,7 +79,8 @@ TEST_F(Server, StatusIsTheEngineStatusAsDocumented) {
 
 TEST_F(Server, PostsNeedTheBearerToken) {
   control_.set_state(engine::EngineState::kRunning);
-  auto none = http().Post("/api/v1/pause", R"({"mode": "now"})", kJson);
+  httplib::Client anonymous("127.0.0.1", server_->port());
+  auto none = anonymous.Post("/api/v1/pause", R"({"mode": "now"})", kJson);
   ASSERT_TRUE(none);
   EXPECT_EQ(none->status, 401);
   EXPECT_EQ(error_code(none), "unauthorized");
@@ -311,9 +314,9 @@ TEST_F(SmallLimit, BodiesOverTheLimitGet413AndTheServerCarriesOn) {
 
 TEST_F(Server, MultipartBodiesAreRefused) {
   httplib::MultipartFormDataItems items = {{"plan", "[targets]", "", ""}};
-  auto unauthorized = http().Post("/api/v1/runs", items);
-  ASSERT_TRUE(unauthorized);
-  EXPECT_EQ(unauthorized->status, 401);
+  auto read_only = http().Post("/api/v1/runs", items);  // the read token
+  ASSERT_TRUE(read_only);
+  EXPECT_EQ(read_only->status, 403);
   httplib::Client c("127.0.0.1", server_->port());
   auto r = c.Post("/api/v1/runs", auth(), items);
   ASSERT_TRUE(r);
@@ -426,12 +429,136 @@ TEST_F(Server, MoveCaptureAndDevices) {
                                             "capture 5000 dark", "capture 10000 lit", "devices"));
 }
 
+// Every route the server has (its own table, so a new route cannot be left out): without a
+// token or with a wrong one 401, with the read token a GET is served and a POST refused
+// (403) before anything reaches the engine, with the control token both are served.
+TEST_F(Server, EveryRouteNeedsItsToken) {
+  // The bodies the POST routes are tried with (valid ones: the engine, not the parser,
+  // answers the control token's request).
+  const std::map<std::string, std::string> bodies = {
+      {"/api/v1/runs", R"({"plan": "x"})"},
+      {"/api/v1/runs/{}/fit", "{}"},
+      {"/api/v1/runs/{}/abort", ""},
+      {"/api/v1/pause", R"({"mode": "boundary"})"},
+      {"/api/v1/resume", ""},
+      {"/api/v1/abort", ""},
+      {"/api/v1/continue", R"({"request": "op-1"})"},
+      {"/api/v1/estop", ""},
+      {"/api/v1/reset", ""},
+      {"/api/v1/home", ""},
+      {"/api/v1/move", R"({"theta_i": 10, "phi_i": 0, "theta_o": 30, "phi_o": 180})"},
+      {"/api/v1/capture", R"({"exposure_us": 1000})"},
+      {"/api/v1/calibrate", "{}"},
+  };
+  std::string wrong = token_;
+  wrong[0] = wrong[0] == 'a' ? 'b' : 'a';
+  httplib::Client plain("127.0.0.1", server_->port());
+  plain.set_read_timeout(std::chrono::seconds(20));
+  const auto send = [&](const std::string& method, const std::string& path, const std::string& body,
+                        const std::optional<std::string>& token) {
+    httplib::Headers headers;
+    if (token) headers.emplace("Authorization", "Bearer " + *token);
+    if (method == "GET") {
+      // The status as soon as the headers are in (an event stream does not end).
+      int status = -1;
+      (void)plain.Get(
+          path, headers,
+          [&](const httplib::Response& response) {
+            status = response.status;
+            return false;
+          },
+          [](const char*, std::size_t) { return false; });
+      return status;
+    }
+    auto r = plain.Post(path, headers, body, kJson);
+    return r ? r->status : -1;
+  };
+  const auto routes = ApiServer::route_table();
+  ASSERT_GE(routes.size(), 19u);
+  int gets = 0, posts = 0;
+  for (const auto& [method, pattern] : routes) {
+    std::string path = pattern;
+    if (const auto at = path.find("{}"); at != std::string::npos) path.replace(at, 2, "1");
+    std::string body;
+    if (method == "POST") {
+      const auto it = bodies.find(pattern);
+      ASSERT_NE(it, bodies.end()) << "no body to try " << method << " " << pattern << " with";
+      body = it->second;
+    }
+    const std::string what = method + " " + path;
+    EXPECT_EQ(send(method, path, body, std::nullopt), 401) << what;
+    EXPECT_EQ(send(method, path, body, wrong), 401) << what;
+    const std::size_t calls = control_.calls().size();
+    const int read = send(method, path, body, read_token_);
+    if (method == "GET") {
+      EXPECT_NE(read, 401) << what;
+      EXPECT_NE(read, 403) << what;
+      EXPECT_GT(read, 0) << what;
+      ++gets;
+    } else {
+      EXPECT_EQ(read, 403) << what;
+      EXPECT_EQ(control_.calls().size(), calls) << what << " reached the engine";
+      ++posts;
+    }
+    const int control = send(method, path, body, token_);
+    EXPECT_NE(control, 401) << what;
+    EXPECT_NE(control, 403) << what;
+    EXPECT_GT(control, 0) << what;
+  }
+  EXPECT_EQ(gets, 6);
+  EXPECT_EQ(posts, 13);
+}
+
+// The Host header must name the server: a page of another site whose name resolves to
+// 127.0.0.1 (DNS rebinding) sends its own name, and reads nothing even with a token.
+TEST_F(Server, AHostThatIsNotTheServersIsMisdirected) {
+  const auto status_with_host = [&](const std::string& host) {
+    auto r = http().Get("/api/v1/status", {{"Host", host}});
+    return r ? r->status : -1;
+  };
+  const std::string port = std::to_string(server_->port());
+  EXPECT_EQ(status_with_host("127.0.0.1:" + port), 200);
+  EXPECT_EQ(status_with_host("localhost:" + port), 200);
+  EXPECT_EQ(status_with_host("LOCALHOST"), 200);
+  EXPECT_EQ(status_with_host("[::1]:" + port), 200);
+  auto evil = http().Get("/api/v1/status", {{"Host", "evil.example:" + port}});
+  ASSERT_TRUE(evil);
+  EXPECT_EQ(evil->status, 421);
+  EXPECT_EQ(error_code(evil), "misdirected_request");
+  EXPECT_THAT(error_message(evil), HasSubstr("Host \"evil.example\" is not a name of this server"));
+  EXPECT_EQ(status_with_host("lab-gonio:" + port), 421);
+  EXPECT_EQ(status_with_host("127.0.0.1.evil.example"), 421);
+  // A POST with the control token is refused the same way, before it reaches the engine.
+  httplib::Headers post_headers = auth();
+  post_headers.emplace("Host", "evil.example");
+  auto post = http().Post("/api/v1/home", post_headers, "", kJson);
+  ASSERT_TRUE(post);
+  EXPECT_EQ(post->status, 421);
+  EXPECT_TRUE(control_.calls().empty());
+
+  // The names the configuration adds.
+  server_->stop();
+  ServerOptions o;
+  o.host_names = {"lab-gonio", "Lab-Gonio.example.org", "192.0.2.7"};
+  start(o);
+  const std::string port2 = std::to_string(server_->port());
+  EXPECT_EQ(status_with_host("lab-gonio:" + port2), 200);
+  EXPECT_EQ(status_with_host("lab-gonio.EXAMPLE.org"), 200);
+  EXPECT_EQ(status_with_host("192.0.2.7:" + port2), 200);
+  EXPECT_EQ(status_with_host("lab-gonio.evil.example"), 421);
+}
+
 TEST(ServerOptionsTest, RefusesBadOptionsAndAPortInUse) {
   FakeControl control;
   ServerOptions o;
   o.token = "short";
   EXPECT_THAT(ApiServer(control, o).start().error().message, HasSubstr("token"));
   o.token = *generate_token();
+  EXPECT_THAT(ApiServer(control, o).start().error().message, HasSubstr("read token: 0 characters"));
+  o.read_token = o.token;
+  EXPECT_THAT(ApiServer(control, o).start().error().message,
+              HasSubstr("the read token is the control token"));
+  o.read_token = *generate_token();
   o.max_event_streams = o.threads;
   EXPECT_THAT(ApiServer(control, o).start().error().message, HasSubstr("max_event_streams"));
   o.max_event_streams = 2;

@@ -78,6 +78,37 @@ TEST(Token, RefusedWhenGroupOrOthersMayReadIt) {
   EXPECT_TRUE(ensure_token(path));
 }
 
+// The read token may be opened to a group that watches (0640), never written by it nor read
+// by others; it is created 0600 like the control token, and is another token.
+TEST(Token, TheReadTokenMayBeReadByAGroup) {
+  gonio::testing::TempDir dir;
+  const std::string control = dir.file("token"), read = dir.file("read-token");
+  auto c = ensure_token(control);
+  auto r = ensure_token(read, TokenKind::kRead);
+  ASSERT_TRUE(c && r);
+  EXPECT_NE(*c, *r);
+  struct stat st {};
+  ASSERT_EQ(::stat(read.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  for (mode_t mode : {0640, 0440, 0600, 0400}) {
+    ASSERT_EQ(::chmod(read.c_str(), mode), 0);
+    auto again = ensure_token(read, TokenKind::kRead);
+    ASSERT_TRUE(again) << std::oct << mode << ": " << again.error().message;
+    EXPECT_EQ(*again, *r);
+  }
+  for (mode_t mode : {0644, 0660, 0604, 0650}) {
+    ASSERT_EQ(::chmod(read.c_str(), mode), 0);
+    auto refused = ensure_token(read, TokenKind::kRead);
+    ASSERT_FALSE(refused) << std::oct << mode;
+    EXPECT_THAT(refused.error().message, HasSubstr("read token file " + read));
+    EXPECT_THAT(refused.error().message, HasSubstr(fmt::format("mode {:04o}", mode)));
+    EXPECT_THAT(refused.error().message, HasSubstr("chmod 640"));
+  }
+  // The control token stays its owner's alone.
+  ASSERT_EQ(::chmod(control.c_str(), 0640), 0);
+  EXPECT_FALSE(ensure_token(control));
+}
+
 TEST(Token, MalformedFilesAreRefusedWithTheReason) {
   gonio::testing::TempDir dir;
   const std::string path = dir.file("token");

@@ -89,11 +89,14 @@ struct Gonioctl : ::testing::Test {
   }
 };
 
-TEST_F(Gonioctl, StatusNeedsNoTokenAndPrintsJsonOrText) {
+TEST_F(Gonioctl, StatusNeedsOnlyTheReadTokenAndPrintsJsonOrText) {
   std::remove(state.dir.file("token").c_str());
   daemon.answer("GET", "/api/v1/status", 200, kRunning);
   auto r = run({"status", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto asked = daemon.requests_to("GET", "/api/v1/status");
+  ASSERT_EQ(asked.size(), 1u);
+  EXPECT_EQ(asked[0].authorization, "Bearer " + state.read_token);
   EXPECT_EQ(json::parse(r.out), kRunning);
   EXPECT_EQ(r.err, "");
   r = run({"status"});
@@ -106,7 +109,7 @@ TEST_F(Gonioctl, StatusNeedsNoTokenAndPrintsJsonOrText) {
             0u)
       << r.out;
   for (const auto& req : daemon.requests())
-    EXPECT_EQ(req.authorization, "");
+    EXPECT_EQ(req.authorization, "Bearer " + state.read_token);
 }
 
 TEST_F(Gonioctl, TheStateDirMayComeFromTheEnvironment) {

@@ -127,6 +127,8 @@ TEST_F(DaemonConfigTest, DefaultsAreTheDocumentedOnes) {
   ASSERT_TRUE(c) << c.error().front().message;
   EXPECT_EQ(c->state_dir(), "/var/lib/goniod");
   EXPECT_EQ(c->token_file, "/var/lib/goniod/token");
+  EXPECT_EQ(c->read_token_file, "/var/lib/goniod/read-token");
+  EXPECT_TRUE(c->host_names.empty());
   EXPECT_EQ(c->listen, "127.0.0.1");
   EXPECT_EQ(c->port, 8470);
   EXPECT_EQ(c->max_request_bytes, 16u << 20);
@@ -163,8 +165,20 @@ TEST_F(DaemonConfigTest, EveryBadValueNamesFileLineAndKey) {
                 "'_' or '.'");
   EXPECT_EQ(problem("colour = \"blue\"\n"),
             f + ":3: daemon.colour: unknown key (known keys: instrument, instrument_name, "
-                "state_dir, listen, port, token_file, max_request_bytes, log_level, "
-                "resume_on_start, home_on_start, store, run, suspenders, pipeline, calibration)");
+                "state_dir, listen, port, token_file, read_token_file, host_names, "
+                "max_request_bytes, log_level, resume_on_start, home_on_start, store, run, "
+                "suspenders, pipeline, calibration)");
+  EXPECT_EQ(problem("host_names = \"lab\"\n"),
+            f + ":3: daemon.host_names = \"lab\": must be an array of strings");
+  EXPECT_EQ(problem("host_names = [\"lab\", \"lab:8470\"]\n"),
+            f + ":3: daemon.host_names[1] = \"lab:8470\": must be a host name or an address, "
+                "without a port");
+  EXPECT_EQ(problem("host_names = [\"[::1]\"]\n"),
+            f + ":3: daemon.host_names[0] = \"[::1]\": must be a host name or an address, "
+                "without a port");
+  EXPECT_EQ(problem("read_token_file = \"token\"\n"),
+            f + ":3: daemon.read_token_file = \"/var/lib/goniod/token" +
+                "\": the read token needs a file of its own, not the control token's");
   EXPECT_EQ(problem("store = 3\n"), f + ":3: daemon.store = 3: must be a table");
   EXPECT_EQ(problem("[daemon.store]\nretention = \"some\"\n"),
             f + ":4: daemon.store.retention = \"some\": must be \"all\", \"none\" or "

@@ -47,13 +47,25 @@ TEST(GoniodProcess, StartsServesAndStopsOnSigterm) {
     ASSERT_EQ(token.size(), 65u);
     token.pop_back();
 
+    // The read token beside it: its own file, 0600 too, another token.
+    ASSERT_EQ(::stat((state + "/read-token").c_str(), &st), 0);
+    EXPECT_EQ(st.st_mode & 0777, 0600u);
+    std::string read_token = gonio::testing::read_file(state + "/read-token");
+    ASSERT_EQ(read_token.size(), 65u);
+    read_token.pop_back();
+    EXPECT_NE(read_token, token);
+
     httplib::Client http(url);
+    // Reads need a token too: none is 401, the read token reads.
+    EXPECT_EQ(http.Get("/api/v1/status")->status, 401);
+    http.set_bearer_token_auth(read_token);
     auto status = http.Get("/api/v1/status");
     ASSERT_TRUE(status) << goniod.log();
     EXPECT_EQ(status->status, 200);
     EXPECT_EQ(json::parse(status->body)["state"], "idle");
-    // Nothing runs: a pause is refused by the engine, with the token; without, 401.
-    EXPECT_EQ(http.Post("/api/v1/pause", "{}", "application/json")->status, 401);
+    // Nothing runs: a pause is refused by the engine, with the control token; with the read
+    // token, 403.
+    EXPECT_EQ(http.Post("/api/v1/pause", "{}", "application/json")->status, 403);
     auto pause = http.Post("/api/v1/pause", {{"Authorization", "Bearer " + token}}, "{}",
                            "application/json");
     ASSERT_TRUE(pause);
@@ -71,6 +83,7 @@ TEST(GoniodProcess, StartsServesAndStopsOnSigterm) {
 
     // An event stream open while the daemon stops ends with its final chunk.
     httplib::Client events(url);
+    events.set_bearer_token_auth(read_token);
     std::mutex mutex;
     std::string text;
     std::thread reader([&] {
@@ -93,7 +106,8 @@ TEST(GoniodProcess, StartsServesAndStopsOnSigterm) {
     const std::string log = goniod.log();
     EXPECT_THAT(log, HasSubstr("level=info event=ready url=" + url));
     EXPECT_THAT(log, HasSubstr("event=request method=GET path=/api/v1/status status=200 ms="));
-    EXPECT_THAT(log, HasSubstr("event=unauthorized method=POST path=/api/v1/pause"));
+    EXPECT_THAT(log, HasSubstr("event=unauthorized method=GET path=/api/v1/status"));
+    EXPECT_THAT(log, HasSubstr("event=forbidden method=POST path=/api/v1/pause"));
     EXPECT_THAT(log, HasSubstr("event=stopping signal=SIGTERM"));
     EXPECT_THAT(log, HasSubstr("event=stopped"));
   }

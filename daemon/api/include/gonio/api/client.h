@@ -5,8 +5,10 @@
 //   - the address: ClientOptions::url when given, else the one line `http://HOST:PORT` that
 //     goniod writes to <state dir>/endpoint once it listens (read anew for every request,
 //     so a daemon restarted on another port is found);
-//   - the token (sent only on POST, as `Authorization: Bearer …`): the file
-//     ClientOptions::token_file when given, else <state dir>/token; 64 hexadecimal digits;
+//   - the token (sent with every request, as `Authorization: Bearer …`): the file
+//     ClientOptions::token_file when given, else <state dir>/token (the control token), or,
+//     for a call that only reads, <state dir>/read-token when the control token cannot be
+//     read; 64 hexadecimal digits;
 //   - the state dir: ClientOptions::state_dir, else $GONIOD_STATE_DIR, else /var/lib/goniod.
 //
 // Every call returns the daemon's answer or an ApiError. An answer of the daemon that is an
@@ -41,7 +43,7 @@ inline constexpr std::string_view kStateDirVariable = "GONIOD_STATE_DIR";
 
 struct ClientOptions {
   std::string url;         // "http://127.0.0.1:8470"; empty: <state dir>/endpoint
-  std::string token_file;  // empty: <state dir>/token
+  std::string token_file;  // empty: <state dir>/token, or read-token for reading calls
   std::string state_dir;   // empty: $GONIOD_STATE_DIR, else /var/lib/goniod
   std::chrono::milliseconds connect_timeout{5000};
   // For the answer of a quick call (status, runs, pause, …) and of one that takes
@@ -59,8 +61,9 @@ Result<std::string> parse_base_url(std::string_view text, std::string_view where
 // The address in <state_dir>/endpoint.
 Result<std::string> read_endpoint(const std::string& state_dir);
 // The token in `path` as the client reads it: 64 hexadecimal digits, surrounding white
-// space ignored (the daemon's own, stricter reading is token.h's read_token).
-Result<std::string> read_client_token(const std::string& path);
+// space ignored (the daemon's own, stricter reading is token.h's read_token); `read_token`:
+// the read token's file, for the advice when it cannot be read.
+Result<std::string> read_client_token(const std::string& path, bool read_token = false);
 
 struct ApiError : Error {
   int http_status = 0;   // 0: no answer came
@@ -173,7 +176,8 @@ class Client {
   };
   ApiResult<Reply> send(const std::string& method, const std::string& path,
                         const std::optional<std::string>& body, bool long_call);
-  ApiResult<std::string> token() const;
+  // The token of a call that changes something (`control`), or only reads.
+  ApiResult<std::string> token(bool control) const;
 
   ClientOptions options_;
 };

@@ -9,8 +9,12 @@
 //   server.stop();                   // event streams end cleanly, handlers finish
 //
 // What it promises:
-// - Every POST needs `Authorization: Bearer <token>` (compared in constant time); a
-//   missing or wrong one gets 401 and is logged. GETs need none.
+// - Every route needs `Authorization: Bearer <token>` (compared in constant time): a GET
+//   the read token or the control token, a POST the control token. A missing or wrong one
+//   gets 401, the read token on a POST 403; both are logged. Before that, the Host header
+//   must name this server (localhost, 127.0.0.1, ::1, the listen address or one of
+//   host_names), else 421: a page of another site whose name was rebound to this address
+//   (DNS rebinding) sends its own name and reads nothing.
 // - Bodies over max_request_bytes get 413 (the body is not kept); unknown routes 404, a
 //   known route with another method 405 (with Allow); a bad body or query 400 naming the
 //   field; an engine error its status by ErrorCode (docs/api.md, "Requests and errors");
@@ -29,6 +33,8 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gonio/common/error.h"
 #include "gonio/engine/control.h"
@@ -38,7 +44,10 @@ namespace gonio::api {
 struct ServerOptions {
   std::string listen = "127.0.0.1";  // an address; another than loopback only when configured
   int port = 8470;                   // 0: a free port (port() says which)
-  std::string token;                 // the bearer token POSTs must carry; required
+  std::string token;                 // the control token (every route); required
+  std::string read_token;            // the read token (the GETs); required, not the control token
+  std::vector<std::string> host_names;  // more names the Host header may give
+
   std::size_t max_request_bytes = std::size_t{16} << 20;
   // The store the engine writes, read here for runs, show, export and fit; empty or absent
   // file: no runs yet.
@@ -67,6 +76,10 @@ class ApiServer {
   // Ends the event streams (each with its final chunk), stops accepting, waits for the
   // requests being handled. Idempotent.
   void stop();
+
+  // Every route served: its method ("GET" or "POST") and path pattern, `{}` for one path
+  // segment ("/api/v1/runs/{}/export").
+  static std::vector<std::pair<std::string, std::string>> route_table();
 
   struct Impl;  // api/src/server_impl.h
 

@@ -47,7 +47,12 @@ struct DaemonConfig {
   std::string instrument_path;  // the instrument configuration, resolved
   std::string listen = "127.0.0.1";
   int port = kDefaultPort;  // 0: a free port
-  std::string token_file;   // resolved: <state_dir>/token by default
+  std::string token_file;   // the control token, resolved: <state_dir>/token by default
+  std::string read_token_file;  // the read token, resolved: <state_dir>/read-token by default
+  // Names besides localhost and the listen address that clients reach the daemon by (the
+  // Host header of a request must give one of them), e.g. the host's name when listening on
+  // all addresses behind a TLS proxy.
+  std::vector<std::string> host_names;
   std::size_t max_request_bytes = kDefaultMaxRequestBytes;
   // "trace", "debug", "info", "warn", "error", "critical" or "off" (spdlog's names).
   std::string log_level = "info";
