@@ -49,6 +49,9 @@ test_packages=(
   libgtest-dev libgmock-dev mbpoll libumockdev-dev umockdev
   # the scipy baseline of the fit benchmark (Debian's python3, /usr/bin/python3)
   python3-scipy python3-numpy
+  # examples/nginx/goniod.conf, run in front of the API over TLS with a certificate the test
+  # makes (tests/daemon/api/tls_proxy_test.cc)
+  nginx-light openssl
 )
 packages=("${run_packages[@]}")
 if [ "$purpose" = test ]; then packages+=("${test_packages[@]}"); fi

@@ -100,6 +100,16 @@ bool valid_listen_address(const std::string& a) {
   return ::inet_pton(AF_INET, a.c_str(), buf) == 1 || ::inet_pton(AF_INET6, a.c_str(), buf) == 1;
 }
 
+// 127.0.0.0/8, ::1 and localhost: where nothing beyond this host can listen in.
+bool loopback_address(const std::string& a) {
+  if (a == "localhost") return true;
+  unsigned char buf[16];
+  if (::inet_pton(AF_INET, a.c_str(), buf) == 1) return buf[0] == 127;
+  if (::inet_pton(AF_INET6, a.c_str(), buf) != 1) return false;
+  static constexpr unsigned char kLoopback6[16] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
+  return std::equal(std::begin(buf), std::end(buf), std::begin(kLoopback6));
+}
+
 bool valid_instrument_name(const std::string& n) {
   if (n.empty() || n.size() > 64) return false;
   return std::all_of(n.begin(), n.end(), [](char c) {
@@ -356,6 +366,15 @@ void parse_server(const TomlTable& d, const DaemonOverrides& overrides, DaemonCo
     problems.add("{} = \"{}\": must be an IPv4 or IPv6 address (or localhost)", d.where("listen"),
                  c.listen);
   }
+  // Beyond loopback the tokens would cross the network in clear text: only when asked for.
+  problems.take(d.boolean_or("plain_http_beyond_loopback", false), c.plain_http_beyond_loopback);
+  if (valid_listen_address(c.listen) && !loopback_address(c.listen) &&
+      !c.plain_http_beyond_loopback)
+    problems.add(
+        "{} \"{}\": beyond loopback the API and its tokens travel in clear text; keep goniod on "
+        "loopback behind a TLS proxy (examples/nginx/goniod.conf, docs/api.md), or set "
+        "daemon.plain_http_beyond_loopback = true to allow it",
+        overrides.listen ? std::string("--listen") : d.where("listen") + " =", c.listen);
   if (overrides.port) {
     if (*overrides.port < 0 || *overrides.port > 65535)
       problems.add("--port {}: must be in [0, 65535]", *overrides.port);
@@ -451,11 +470,12 @@ tl::expected<DaemonConfig, ConfigProblems> parse(const TomlTable& doc,
     return tl::unexpected(problems.take_all());
   }
   const TomlTable& d = *daemon_table;
-  check_known(d,
-              {"instrument", "instrument_name", "state_dir", "listen", "port", "token_file",
-               "read_token_file", "host_names", "max_request_bytes", "log_level", "resume_on_start",
-               "home_on_start", "store", "run", "suspenders", "pipeline", "calibration"},
-              problems);
+  check_known(
+      d,
+      {"instrument", "instrument_name", "state_dir", "listen", "plain_http_beyond_loopback", "port",
+       "token_file", "read_token_file", "host_names", "max_request_bytes", "log_level",
+       "resume_on_start", "home_on_start", "store", "run", "suspenders", "pipeline", "calibration"},
+      problems);
   parse_paths(d, overrides, fs::path(c.origin).parent_path(), c, problems);
   parse_server(d, overrides, c, problems);
   const auto instrument_name =

@@ -24,3 +24,8 @@ gonio_add_test(api_server_events_test SOURCES server_events_test.cc LABEL unit
 gonio_add_test(api_server_runs_test SOURCES server_runs_test.cc LABEL unit
                DEPS gonio::api gonio::store gonio::fit PkgConfig::HTTPLIB fmt::fmt)
 add_dependencies(api_server_runs_test gonio-fit)
+# examples/nginx/goniod.conf in front of the server: Debian's nginx over TLS on loopback, with
+# a certificate the test makes (a process of its own: label sim, with the others that start
+# programs).
+gonio_add_test(api_tls_proxy_test SOURCES tls_proxy_test.cc LABEL sim
+               DEPS gonio::api client_fake_daemon PkgConfig::HTTPLIB fmt::fmt)

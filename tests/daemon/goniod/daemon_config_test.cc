@@ -165,9 +165,9 @@ TEST_F(DaemonConfigTest, EveryBadValueNamesFileLineAndKey) {
                 "'_' or '.'");
   EXPECT_EQ(problem("colour = \"blue\"\n"),
             f + ":3: daemon.colour: unknown key (known keys: instrument, instrument_name, "
-                "state_dir, listen, port, token_file, read_token_file, host_names, "
-                "max_request_bytes, log_level, resume_on_start, home_on_start, store, run, "
-                "suspenders, pipeline, calibration)");
+                "state_dir, listen, plain_http_beyond_loopback, port, token_file, "
+                "read_token_file, host_names, max_request_bytes, log_level, resume_on_start, "
+                "home_on_start, store, run, suspenders, pipeline, calibration)");
   EXPECT_EQ(problem("host_names = \"lab\"\n"),
             f + ":3: daemon.host_names = \"lab\": must be an array of strings");
   EXPECT_EQ(problem("host_names = [\"lab\", \"lab:8470\"]\n"),
@@ -267,8 +267,10 @@ TEST_F(DaemonConfigTest, TheCommandLineOverrides) {
   o.state_dir = dir_.file("elsewhere");
   o.listen = "0.0.0.0";
   o.port = 0;
-  auto c =
-      load("[daemon]\ninstrument = \"nowhere.toml\"\nport = 9000\nlisten = \"127.0.0.1\"\n", o);
+  auto c = load(
+      "[daemon]\ninstrument = \"nowhere.toml\"\nport = 9000\nlisten = \"127.0.0.1\"\n"
+      "plain_http_beyond_loopback = true\n",
+      o);
   ASSERT_TRUE(c) << c.error().front().message;
   EXPECT_EQ(c->instrument_path, dir_.file("ref4-sim.toml"));
   EXPECT_EQ(c->state_dir(), dir_.file("elsewhere"));
@@ -285,6 +287,30 @@ TEST_F(DaemonConfigTest, TheCommandLineOverrides) {
   EXPECT_EQ(b.error()[0].message,
             "--listen \"nowhere\": must be an IPv4 or IPv6 address (or localhost)");
   EXPECT_EQ(b.error()[1].message, "--port 65536: must be in [0, 65535]");
+}
+
+// Plain HTTP beyond loopback puts the tokens on the network in clear text: refused unless
+// the configuration says so; any loopback address is fine.
+TEST_F(DaemonConfigTest, AListenBeyondLoopbackIsRefusedUnlessAllowed) {
+  const std::string head = "[daemon]\ninstrument = \"ref4-sim.toml\"\n";
+  for (const char* loopback : {"127.0.0.1", "127.0.0.2", "::1", "localhost"})
+    EXPECT_TRUE(load(head + "listen = \"" + loopback + "\"\n")) << loopback;
+  for (const char* beyond : {"0.0.0.0", "192.0.2.7", "::", "2001:db8::1"}) {
+    auto refused = load(head + "listen = \"" + beyond + "\"\n");
+    ASSERT_FALSE(refused) << beyond;
+    EXPECT_EQ(refused.error().front().message,
+              path() + ":3: daemon.listen = \"" + beyond +
+                  "\": beyond loopback the API and its tokens travel in clear text; keep goniod "
+                  "on loopback behind a TLS proxy (examples/nginx/goniod.conf, docs/api.md), or "
+                  "set daemon.plain_http_beyond_loopback = true to allow it");
+    EXPECT_TRUE(load(head + "listen = \"" + beyond + "\"\nplain_http_beyond_loopback = true\n"))
+        << beyond;
+  }
+  DaemonOverrides o;
+  o.listen = "0.0.0.0";
+  auto by_flag = load(head, o);
+  ASSERT_FALSE(by_flag);
+  EXPECT_THAT(by_flag.error().front().message, HasSubstr("--listen \"0.0.0.0\": beyond loopback"));
 }
 
 TEST_F(DaemonConfigTest, TheWhiteStandardsCertificateIsReadAndEachBadKeyNamed) {

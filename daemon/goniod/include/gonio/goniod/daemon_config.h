@@ -46,6 +46,9 @@ struct DaemonConfig {
   std::string origin;           // the configuration file
   std::string instrument_path;  // the instrument configuration, resolved
   std::string listen = "127.0.0.1";
+  // Whether a listen address beyond loopback is allowed (plain HTTP on a network: the tokens
+  // in clear text); without it such an address is refused.
+  bool plain_http_beyond_loopback = false;
   int port = kDefaultPort;  // 0: a free port
   std::string token_file;   // the control token, resolved: <state_dir>/token by default
   std::string read_token_file;  // the read token, resolved: <state_dir>/read-token by default
