@@ -65,6 +65,17 @@ Result<void> ServerOptions::validate() const {
   if (fit_threads < 0)
     return make_error(ErrorCode::kInvalidArgument, "server: fit_threads = {}: must be >= 0",
                       fit_threads);
+  if (max_fits < 1 || max_fits_waiting < 0)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "server: max_fits = {} must be at least 1, max_fits_waiting = {} at least 0",
+                      max_fits, max_fits_waiting);
+  // Each event stream and each fit (running or waiting) holds a thread; one is left for the
+  // rest (status, control).
+  if (max_event_streams + max_fits + max_fits_waiting >= threads)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "server: max_event_streams + max_fits + max_fits_waiting = {}: must be below "
+                      "threads = {}",
+                      max_event_streams + max_fits + max_fits_waiting, threads);
   return {};
 }
 
@@ -170,7 +181,8 @@ bool ApiServer::Impl::host_allowed(const httplib::Request& req, std::string* why
 }
 
 bool ApiServer::Impl::admitted(const httplib::Request& req, httplib::Response& res,
-                               const Route& route, const httplib::ContentReader* reader) const {
+                               const Route& route, const httplib::ContentReader* reader,
+                               bool* read_only) const {
   std::string why;
   if (!host_allowed(req, &why)) {
     discard_body(req, res, reader);
@@ -205,6 +217,7 @@ bool ApiServer::Impl::admitted(const httplib::Request& req, httplib::Response& r
                            req.method, logfmt_value(req.path)));
     return false;
   }
+  *read_only = granted == Access::kRead;
   return true;
 }
 
@@ -238,9 +251,10 @@ void ApiServer::Impl::dispatch(const httplib::Request& req, httplib::Response& r
     return;
   }
 
-  if (!admitted(req, res, *route, reader)) return;
+  bool read_only = false;
+  if (!admitted(req, res, *route, reader, &read_only)) return;
 
-  Call call{req, res, std::move(params), {}, {}};
+  Call call{req, res, std::move(params), {}, {}, read_only};
   auto query = parse_query(req.target);
   if (!query) {
     discard_body(req, res, reader);
@@ -436,6 +450,10 @@ void ApiServer::Impl::stop() {
   // Event streams see the flag within a poll and end with their final chunk; then the
   // listener stops and httplib's pool finishes the requests it is handling.
   stopping = true;
+  {
+    std::lock_guard fits(fit_mutex);  // fits waiting for their turn leave
+  }
+  fit_done.notify_all();
   const auto deadline = Clock::now() + std::chrono::seconds(5);
   while (streams.load() > 0 && Clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -9,6 +9,7 @@
 // waits on the bus for at most kPoll, so that stop() is seen within kPoll.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <memory>
@@ -69,8 +70,19 @@ void ApiServer::Impl::get_events(Call& call) {
     state->after = *v;
   }
   if (stopping) return send_error(call.res, 503, "unavailable", "goniod is stopping");
+  // The read token may take all streams but two, which stay for the control token (the
+  // operator's console and gonioctl watch are never locked out by watchers).
+  const int read_limit = std::max(1, options.max_event_streams - 2);
+  if (call.read_only && read_streams.fetch_add(1) >= read_limit) {
+    read_streams.fetch_sub(1);
+    return send_error(call.res, 503, "unavailable",
+                      fmt::format("events: the read token holds {} streams, the most it may "
+                                  "(the others are kept for the control token)",
+                                  read_limit));
+  }
   if (streams.fetch_add(1) >= options.max_event_streams) {
     streams.fetch_sub(1);
+    if (call.read_only) read_streams.fetch_sub(1);
     return send_error(call.res, 503, "unavailable",
                       fmt::format("events: already {} streams open, the most this daemon serves",
                                   options.max_event_streams));
@@ -135,7 +147,10 @@ void ApiServer::Impl::get_events(Call& call) {
         bus.wait_after(state->after, std::min<std::chrono::milliseconds>(kPoll, keep_alive));
         return true;
       },
-      [this](bool) { streams.fetch_sub(1); });
+      [this, read_only = call.read_only](bool) {
+        streams.fetch_sub(1);
+        if (read_only) read_streams.fetch_sub(1);
+      });
 }
 
 }  // namespace gonio::api

@@ -8,6 +8,7 @@
 #include <httplib.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -15,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "gonio/common/logfmt.h"
 #include "gonio/api/api_json.h"
 #include "gonio/api/server.h"
+#include "gonio/common/logfmt.h"
 #include "gonio/store/store.h"
 
 namespace gonio::api {
@@ -33,6 +34,7 @@ struct Call {
   std::vector<std::pair<std::string, std::string>> query;
 
   std::string body;
+  bool read_only = false;  // the request carries the read token, not the control token
 
   // The query parameter's value, if given.
   std::optional<std::string> query_value(std::string_view name) const;
@@ -89,7 +91,18 @@ struct ApiServer::Impl {
   bool started = false, stopped = false;
   int bound_port = 0;
   std::atomic<bool> stopping{false};
-  std::atomic<int> streams{0};  // event streams being served
+  std::atomic<int> streams{0};       // event streams being served
+  std::atomic<int> read_streams{0};  // of them, on the read token
+
+  // The fits (exports as fit or MERL, POST fit): at most options.max_fits at once, at most
+  // options.max_fits_waiting more waiting for one of them.
+  std::mutex fit_mutex;
+  std::condition_variable fit_done;
+  int fits_running = 0, fits_waiting = 0;
+  // A fit's turn: false (and the 503 sent) when too many are running and waiting, or when the
+  // server stops while this one waits.
+  bool take_fit_turn(Call& call);
+  void end_fit_turn();
 
   Result<void> start();
   void configure_transport();
@@ -110,7 +123,7 @@ struct ApiServer::Impl {
   // The checks before a route runs: the Host, then the token the route needs; false when a
   // response was sent.
   bool admitted(const httplib::Request& req, httplib::Response& res, const Route& route,
-                const httplib::ContentReader* reader) const;
+                const httplib::ContentReader* reader, bool* read_only) const;
 
   // server_control.cc
   void get_status(Call& call);

@@ -168,6 +168,35 @@ void ApiServer::Impl::get_run(Call& call) {
   send_json(call.res, 200, run_detail_to_json(*run, targets));
 }
 
+bool ApiServer::Impl::take_fit_turn(Call& call) {
+  std::unique_lock lock(fit_mutex);
+  if (fits_running >= options.max_fits && fits_waiting >= options.max_fits_waiting) {
+    call.res.set_header("Retry-After", "10");
+    send_error(call.res, 503, "unavailable",
+               fmt::format("fits: {} running and {} waiting, the most this daemon takes; try "
+                           "again later",
+                           fits_running, fits_waiting));
+    return false;
+  }
+  ++fits_waiting;
+  fit_done.wait(lock, [this] { return fits_running < options.max_fits || stopping.load(); });
+  --fits_waiting;
+  if (stopping) {
+    send_error(call.res, 503, "unavailable", "goniod is stopping");
+    return false;
+  }
+  ++fits_running;
+  return true;
+}
+
+void ApiServer::Impl::end_fit_turn() {
+  {
+    std::lock_guard lock(fit_mutex);
+    --fits_running;
+  }
+  fit_done.notify_one();
+}
+
 void ApiServer::Impl::get_export(Call& call) {
   const auto format = call.query_value("format");
   if (!format)
@@ -215,7 +244,9 @@ void ApiServer::Impl::get_export(Call& call) {
                       fmt::format("run {}: no samples to fit ({} of {} targets committed, {} "
                                   "samples left out for reject flags)",
                                   run->id, run->done, run->targets, samples->rejected));
+  if (!take_fit_turn(call)) return;
   auto fitted = fit_samples(samples->set, *model, loss.value_or("log"), options.fit_threads);
+  end_fit_turn();
   if (!fitted) return send_error(call.res, fitted.error());
   if (*format == "merl") {
     auto bytes = merl_bytes(fitted->model, fitted->params);

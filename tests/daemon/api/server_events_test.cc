@@ -132,8 +132,8 @@ class Events : public ServerTest {
   void SetUp() override {
     ServerOptions o;
     o.keep_alive = milliseconds(100);
-    o.max_event_streams = 3;
-    o.threads = 8;
+    o.max_event_streams = 4;  // the read token may hold two of them
+    o.threads = 10;
     start(o);
   }
   engine::EventBus& bus() { return control_.events(); }
@@ -200,23 +200,33 @@ TEST_F(Events, BadResumePointsAre400) {
   EXPECT_EQ(error_message(s), R"(query.since = "-1": must be an event number)");
 }
 
+// Four streams at most, two of them on the read token: a third on the read token is refused
+// while the control token still gets its two; a fifth is refused to anyone; the slots come
+// back when the readers hang up.
 TEST_F(Events, StreamsBeyondTheLimitAre503AndTheirSlotsComeBack) {
   {
-    SseReader a(server_->port(), read_token_, {}), b(server_->port(), read_token_, {}),
-        c(server_->port(), read_token_, {});
-    ASSERT_TRUE(a.wait_for_text("goniod events") && b.wait_for_text("goniod events") &&
-                c.wait_for_text("goniod events"));
-    auto fourth = http().Get("/api/v1/events");
-    ASSERT_TRUE(fourth);
-    EXPECT_EQ(fourth->status, 503);
-    EXPECT_THAT(error_message(fourth), HasSubstr("already 3 streams open"));
+    SseReader a(server_->port(), read_token_, {}), b(server_->port(), read_token_, {});
+    ASSERT_TRUE(a.wait_for_text("goniod events") && b.wait_for_text("goniod events"));
+    auto third = http().Get("/api/v1/events");  // the read token
+    ASSERT_TRUE(third);
+    EXPECT_EQ(third->status, 503);
+    EXPECT_THAT(error_message(third),
+                HasSubstr("the read token holds 2 streams, the most it may (the others are "
+                          "kept for the control token)"));
+    SseReader c(server_->port(), token_, {}), d(server_->port(), token_, {});
+    ASSERT_TRUE(c.wait_for_text("goniod events") && d.wait_for_text("goniod events"));
+    auto fifth = http().Get("/api/v1/events", auth());
+    ASSERT_TRUE(fifth);
+    EXPECT_EQ(fifth->status, 503);
+    EXPECT_THAT(error_message(fifth), HasSubstr("already 4 streams open"));
     EXPECT_EQ(http().Get("/api/v1/status")->status, 200);
   }
-  // The three readers hung up; the server notices at its next write (a keep-alive).
+  // The readers hung up; the server notices at its next write (a keep-alive).
   ASSERT_TRUE(gonio::testing::wait_until(
       [&] {
-        SseReader again(server_->port(), read_token_, {});
-        return again.wait_for_text("goniod events", milliseconds(500));
+        SseReader again(server_->port(), read_token_, {}), more(server_->port(), read_token_, {});
+        return again.wait_for_text("goniod events", milliseconds(500)) &&
+               more.wait_for_text("goniod events", milliseconds(500));
       },
       milliseconds(10000)));
 }

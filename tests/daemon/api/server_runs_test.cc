@@ -5,10 +5,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <regex>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "gonio/brdf/factory.h"
 #include "gonio/brdf/merl.h"
@@ -44,6 +48,8 @@ class Runs : public ServerTest {
     ServerOptions o;
     o.store_path = db_;
     o.fit_threads = 1;
+    o.max_fits = 1;
+    o.max_fits_waiting = 1;
     start(o);
   }
 
@@ -271,6 +277,53 @@ TEST_F(Runs, RefusesBadExports) {
   EXPECT_THAT(error_message(fit),
               HasSubstr("body.iterations: unknown key (known keys: model, loss)"));
   EXPECT_EQ(http().Get("/api/v1/status")->status, 200);
+}
+
+// A burst of model selections (each some tenths of a second) on a server that fits one at a
+// time with one waiting: the first two are fitted, in turn; those that find both places
+// taken get 503 with Retry-After at once; every request gets one of the two; afterwards the
+// places are free again.
+TEST_F(Runs, FitsTakeTurnsAndABurstBeyondTheQueueIs503) {
+  constexpr int kBurst = 8;
+  std::vector<int> statuses(kBurst, 0);
+  std::vector<std::string> retry_after(kBurst), messages(kBurst);
+  std::vector<std::thread> threads;
+  std::atomic<int> ready{0};
+  for (int k = 0; k < kBurst; ++k) {
+    threads.emplace_back([&, k] {
+      httplib::Client c("127.0.0.1", server_->port());
+      c.set_bearer_token_auth(read_token_);
+      c.set_read_timeout(std::chrono::seconds(60));
+      ++ready;
+      while (ready.load() < kBurst)
+        std::this_thread::yield();
+      auto r = c.Get("/api/v1/runs/1/export?format=fit&model=auto");
+      if (!r) return;
+      statuses[std::size_t(k)] = r->status;
+      retry_after[std::size_t(k)] = r->get_header_value("Retry-After");
+      messages[std::size_t(k)] = error_message(r);
+    });
+  }
+  for (std::thread& t : threads)
+    t.join();
+  int fitted = 0, busy = 0;
+  for (int k = 0; k < kBurst; ++k) {
+    if (statuses[std::size_t(k)] == 200) ++fitted;
+    if (statuses[std::size_t(k)] == 503) {
+      ++busy;
+      EXPECT_EQ(retry_after[std::size_t(k)], "10");
+      EXPECT_THAT(messages[std::size_t(k)],
+                  HasSubstr("fits: 1 running and 1 waiting, the most this daemon takes"));
+    }
+  }
+  std::printf("a burst of %d model selections: %d fitted, %d refused with 503\n", kBurst, fitted,
+              busy);
+  EXPECT_EQ(fitted + busy, kBurst);
+  EXPECT_GE(fitted, 2);
+  EXPECT_GE(busy, 1);
+  auto after = http().Get("/api/v1/runs/1/export?format=fit&model=lambert%2Bggx");
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->status, 200);
 }
 
 TEST(RunsWithoutStore, NoStoreMeansNoRunsYet) {

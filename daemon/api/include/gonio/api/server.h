@@ -24,7 +24,10 @@
 //   ?since=SEQ resumes after that event, a `lost` event says what is gone, a comment line
 //   is sent every keep_alive without events, and stop() ends each stream with its final
 //   chunk. Each stream holds one of the server's threads; beyond max_event_streams a
-//   stream request gets 503.
+//   stream request gets 503, and the read token may hold all of them but two (kept for the
+//   control token).
+// - Fits and exports that fit take turns: max_fits at once, max_fits_waiting queued, beyond
+//   that 503 with Retry-After (a burst of exports never takes every core and every thread).
 // - Each request logs one line through spdlog: `event=request method=POST
 //   path=/api/v1/pause status=409 ms=0.4 remote=127.0.0.1`.
 #pragma once
@@ -57,6 +60,10 @@ struct ServerOptions {
   std::chrono::milliseconds keep_alive{15000};  // SSE comment interval without events
   std::chrono::seconds read_timeout{10};        // a request's headers and body
   int fit_threads = 0;                          // Ceres threads of a fit or export (0: every core)
+  // Fits (export format=fit|merl, POST fit) run this many at once; this many more wait for a
+  // turn; beyond, 503 with Retry-After.
+  int max_fits = 1;
+  int max_fits_waiting = 4;
 
   // The first option out of its domain, by name and value.
   Result<void> validate() const;
