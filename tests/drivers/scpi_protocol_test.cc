@@ -54,6 +54,7 @@ TEST(ScpiProtocol, ParsesErrorEntries) {
   EXPECT_FALSE(parse_error_entry("4294967183,\"x\""));
   EXPECT_FALSE(parse_error_entry("99999999999999999999,\"x\""));
   EXPECT_FALSE(parse_error_entry("--113,\"x\""));
+  EXPECT_FALSE(parse_error_entry("+-5,\"x\""));
 }
 
 TEST(ScpiProtocol, RejectsGarbledRepliesQuotingThem) {

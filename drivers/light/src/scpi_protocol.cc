@@ -88,7 +88,10 @@ Result<ErrorEntry> parse_error_entry(std::string_view raw) {
   if (comma == std::string_view::npos) return malformed(kWhat, raw);
   // The code is SCPI's NR1: an optional sign and digits, within an int.
   std::string_view code_text = strip(line->substr(0, comma));
-  if (!code_text.empty() && code_text.front() == '+') code_text.remove_prefix(1);
+  if (!code_text.empty() && code_text.front() == '+') {
+    code_text.remove_prefix(1);
+    if (!code_text.empty() && code_text.front() == '-') return malformed(kWhat, raw);
+  }
   int code = 0;
   const auto [end, ec] =
       std::from_chars(code_text.data(), code_text.data() + code_text.size(), code);
