@@ -438,6 +438,8 @@ std::uint16_t CameraDevice::write_register(std::uint64_t reg, std::uint32_t valu
     case kPayloadSize:
     case kDeviceTemperature:
     case kAcquisitionStatus:
+    case kSizeIncrements:
+    case kOffsetIncrements:
       return st::kWriteProtect;
     default:
       return st::kInvalidAddress;

@@ -55,7 +55,7 @@ struct RunEngine::Impl {
   std::vector<store::DeviceIdentity> identities;  // for the runs' provenance
   std::vector<DeviceInfo> device_identities;      // devices() adds the live state
   Roi full_sensor;
-  RoiLimits roi_limits;  // the camera's (Camera::roi_limits())
+  RoiLimits roi_limits;  // the camera's at open (a run reads them in its own format)
   motion::Gantry& gantry() { return instrument->gantry(); }
 
   // ---- the store: one thread at a time ----

@@ -162,7 +162,7 @@ class RunEngine::Impl::TargetMeasurement {
       if (auto open = m_.light->set_shutter(true); !open) return failed(open.error(), "shutter");
     }
     auto roi =
-        acquisition::sample_roi(*r_.roi_pipeline, joints_, m_.roi_limits, m_.options.roi_margin_px);
+        acquisition::sample_roi(*r_.roi_pipeline, joints_, r_.roi_limits, m_.options.roi_margin_px);
     if (!roi) return failed(roi.error(), "sample ROI");
     out_.roi = *roi;
     if (auto set = m_.camera->set_roi(*roi); !set) return failed(set.error(), "camera ROI");

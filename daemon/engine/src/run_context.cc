@@ -127,6 +127,17 @@ Result<std::unique_ptr<RunContext>> RunEngine::Impl::make_run_context(const stor
   if (!pipeline) return make_error(std::move(pipeline).error().with_context(what));
   ctx->pipeline.emplace(std::move(*pipeline));
   ctx->roi_pipeline.emplace(*ctx->pipeline);
+  // The camera's region rules in the run's pixel format (steps may depend on it), and a
+  // calibration made for this sensor: refused here once, not at every target.
+  auto limits = camera->roi_limits();
+  if (!limits)
+    return make_error(std::move(limits).error().with_context(what + ": the camera's ROI rules"));
+  const calibration::CameraIntrinsics& in = cal.calibration.geometry.intrinsics;
+  if (in.width_px != limits->x.extent || in.height_px != limits->y.extent)
+    return make_error(ErrorCode::kInvalidArgument,
+                      "{}: the calibration's camera is {}×{} pixels, the camera's sensor {}×{}",
+                      what, in.width_px, in.height_px, limits->x.extent, limits->y.extent);
+  ctx->roi_limits = *limits;
   auto bracket =
       calibration::BracketPlanner::create(cal.sensor, ctx->plan.capture.hdr, options.merge);
   if (!bracket) return make_error(std::move(bracket).error().with_context(what));

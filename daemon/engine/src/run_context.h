@@ -26,6 +26,7 @@ struct RunContext {
   calibration::RunCalibration calibration;
   std::optional<calibration::Pipeline> pipeline;      // per target, on the sample's ROI
   std::optional<calibration::Pipeline> roi_pipeline;  // on the full sensor: sample_roi()
+  RoiLimits roi_limits;                               // the camera's, in the run's pixel format
   std::optional<calibration::BracketPlanner> bracket;
   // The sensor calibration the run was planned with, before any dark reference; the
   // references stored so far (store order); the dark reference applied to `calibration.sensor`

@@ -396,9 +396,13 @@ Result<void> U3vCamera::set_roi(const Roi& roi) {
     for (const char* f : {"Width", "Height", "OffsetX", "OffsetY"})
       GONIO_TRY(s.require(f));
     GONIO_TRY(s.disarm());
-    // Offsets to 0 first, so that the new size is never refused for the old offsets.
-    GONIO_TRY(s.set_integer("OffsetX", 0));
-    GONIO_TRY(s.set_integer("OffsetY", 0));
+    // Offsets to their minimum first, so that the new size is never refused for the old
+    // offsets.
+    for (const char* f : {"OffsetX", "OffsetY"}) {
+      auto range = s.nodes->integer_range(f, *s.port);
+      if (!range) return make_error(std::move(range).error());
+      GONIO_TRY(s.set_integer(f, range->min));
+    }
     GONIO_TRY(s.set_integer("Width", roi.width));
     GONIO_TRY(s.set_integer("Height", roi.height));
     GONIO_TRY(s.set_integer("OffsetX", roi.x));
@@ -423,10 +427,27 @@ Result<Roi> U3vCamera::roi() {
 
 Result<RoiLimits> U3vCamera::roi_limits() {
   return with_session([&](U3vCameraSession& s) -> Result<RoiLimits> {
-    // One direction from its size and offset features. Cameras bound one by the other (the
-    // size's Max is the sensor less the offset, or the offset's Max the sensor less the size,
-    // or both), so the sensor's extent is the smaller of offset + size's Max and size +
-    // offset's Max at the current region, whichever of the two is bounded.
+    for (const char* f : {"Width", "Height", "OffsetX", "OffsetY"})
+      GONIO_TRY(s.require(f));
+    // Cameras bound a size by its offset (Max = sensor − offset), or the offset by the size,
+    // or both: read with the offsets at their minimum, the sensor's extent is then the smaller
+    // of offset + the size's Max and size + the offset's Max. The offsets are put back.
+    std::int64_t offsets[2] = {0, 0}, minima[2] = {0, 0};
+    const char* offset_names[2] = {"OffsetX", "OffsetY"};
+    for (int i = 0; i < 2; ++i) {
+      auto v = s.get_integer(offset_names[i]);
+      if (!v) return make_error(std::move(v).error());
+      auto r = s.nodes->integer_range(offset_names[i], *s.port);
+      if (!r) return make_error(std::move(r).error());
+      offsets[i] = *v;
+      minima[i] = r->min;
+    }
+    const bool moved = offsets[0] != minima[0] || offsets[1] != minima[1];
+    if (moved) {
+      GONIO_TRY(s.disarm());
+      for (int i = 0; i < 2; ++i)
+        GONIO_TRY(s.set_integer(offset_names[i], minima[i]));
+    }
     const auto span = [&](const char* size, const char* offset) -> Result<RoiSpan> {
       auto sr = s.nodes->integer_range(size, *s.port);
       if (!sr) return make_error(std::move(sr).error());
@@ -434,9 +455,12 @@ Result<RoiLimits> U3vCamera::roi_limits() {
       if (!orr) return make_error(std::move(orr).error());
       auto sv = s.get_integer(size);
       if (!sv) return make_error(std::move(sv).error());
-      auto ov = s.get_integer(offset);
-      if (!ov) return make_error(std::move(ov).error());
-      const std::int64_t extent = std::min(*ov + sr->max, *sv + orr->max);
+      // Bounds far beyond any sensor (an unbounded 64-bit register) are capped before adding.
+      const auto cap = [](std::int64_t v) {
+        constexpr std::int64_t kCap = std::int64_t{1} << 31;
+        return std::clamp(v, -kCap, kCap);
+      };
+      const std::int64_t extent = std::min(cap(orr->min) + cap(sr->max), cap(*sv) + cap(orr->max));
       const auto fits = [](std::int64_t v) { return v >= 0 && v <= (std::int64_t{1} << 30); };
       if (!fits(extent) || !fits(sr->min) || !fits(sr->inc) || !fits(orr->min) || !fits(orr->inc))
         return make_error(ErrorCode::kDeviceFault,
@@ -451,13 +475,15 @@ Result<RoiLimits> U3vCamera::roi_limits() {
       out.offset_inc = static_cast<int>(orr->inc);
       return out;
     };
-    for (const char* f : {"Width", "Height", "OffsetX", "OffsetY"})
-      GONIO_TRY(s.require(f));
-    RoiLimits limits;
     auto x = span("Width", "OffsetX");
-    if (!x) return make_error(std::move(x).error());
     auto y = span("Height", "OffsetY");
+    if (moved) {
+      for (int i = 0; i < 2; ++i)
+        GONIO_TRY(s.set_integer(offset_names[i], offsets[i]));
+    }
+    if (!x) return make_error(std::move(x).error());
     if (!y) return make_error(std::move(y).error());
+    RoiLimits limits;
     limits.x = *x;
     limits.y = *y;
     if (auto ok = limits.validate(); !ok)

@@ -95,8 +95,10 @@ TEST(EngineRoi, ACameraWithOtherStepsIsReadOnItsOwnSteps) {
       sum += m.brdf;
     EXPECT_NEAR(sum / double(good.size()) / kLambertFr, 1, 0.01) << "target " << t.index;
   }
-  // How often the camera's finer offset steps (8) placed a region where 16 could not.
+  // The camera's finer offset steps (8) placed regions where 16 could not (this geometry puts
+  // the sample's left edge at 543 and 564: offsets 536 and 560).
   std::printf("%d frames at an OffsetX off the default camera's steps of 16\n", off_default_steps);
+  EXPECT_GT(off_default_steps, 0);
 }
 
 }  // namespace
