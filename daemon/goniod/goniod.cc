@@ -205,7 +205,7 @@ int serve(const std::string& path, const gonio::api::DaemonOverrides& overrides)
   so.store_path = (*engine)->store_path().empty() ? store_path : (*engine)->store_path();
   auto server = std::make_unique<gonio::api::ApiServer>(**engine, so);
   if (auto started = server->start(); !started) return fail(started.error().message);
-  if (config->listen != "127.0.0.1" && config->listen != "::1" && config->listen != "localhost")
+  if (!gonio::api::loopback_address(config->listen))
     spdlog::warn(
         "event=listen_not_loopback listen={} note=\"the API is reachable from other "
         "hosts, and its tokens travel in clear text without TLS in front (docs/api.md)\"",

@@ -1,8 +1,8 @@
 // Arbitrary bytes as the body of every goniod API request (daemon/api/api_json.h: runs,
 // pause, continue, move, capture, calibrate, fit, the bodiless routes) and as a plan file
 // (plan::parse_plan_string, what POST /runs and gonioctl submit carry). None may crash, hang
-// or leak; each refusal says what is wrong (a non-empty message), and a body is refused by
-// parse_body exactly when every request parser that needs an object refuses it for that.
+// or leak; each refusal says what is wrong (a non-empty message), and a body parse_body
+// refuses (not a JSON object) is no submission either.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>

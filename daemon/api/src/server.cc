@@ -65,6 +65,9 @@ Result<void> ServerOptions::validate() const {
   if (fit_threads < 0)
     return make_error(ErrorCode::kInvalidArgument, "server: fit_threads = {}: must be >= 0",
                       fit_threads);
+  for (const std::string& name : host_names)
+    if (name.empty())
+      return make_error(ErrorCode::kInvalidArgument, "server: host_names: an empty name");
   if (max_fits < 1 || max_fits_waiting < 0)
     return make_error(ErrorCode::kInvalidArgument,
                       "server: max_fits = {} must be at least 1, max_fits_waiting = {} at least 0",

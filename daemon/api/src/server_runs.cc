@@ -245,8 +245,23 @@ void ApiServer::Impl::get_export(Call& call) {
                                   "samples left out for reject flags)",
                                   run->id, run->done, run->targets, samples->rejected));
   if (!take_fit_turn(call)) return;
+  // The turn ends when the fit does, also when it throws.
+  class Turn {
+   public:
+    explicit Turn(Impl& impl) : impl_(&impl) {}
+    ~Turn() { end(); }
+    Turn(const Turn&) = delete;
+    Turn& operator=(const Turn&) = delete;
+    void end() {
+      if (impl_ != nullptr) impl_->end_fit_turn();
+      impl_ = nullptr;
+    }
+
+   private:
+    Impl* impl_;
+  } turn(*this);
   auto fitted = fit_samples(samples->set, *model, loss.value_or("log"), options.fit_threads);
-  end_fit_turn();
+  turn.end();  // the next fit may start while this one's answer is written
   if (!fitted) return send_error(call.res, fitted.error());
   if (*format == "merl") {
     auto bytes = merl_bytes(fitted->model, fitted->params);

@@ -100,16 +100,6 @@ bool valid_listen_address(const std::string& a) {
   return ::inet_pton(AF_INET, a.c_str(), buf) == 1 || ::inet_pton(AF_INET6, a.c_str(), buf) == 1;
 }
 
-// 127.0.0.0/8, ::1 and localhost: where nothing beyond this host can listen in.
-bool loopback_address(const std::string& a) {
-  if (a == "localhost") return true;
-  unsigned char buf[16];
-  if (::inet_pton(AF_INET, a.c_str(), buf) == 1) return buf[0] == 127;
-  if (::inet_pton(AF_INET6, a.c_str(), buf) != 1) return false;
-  static constexpr unsigned char kLoopback6[16] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
-  return std::equal(std::begin(buf), std::end(buf), std::begin(kLoopback6));
-}
-
 bool valid_instrument_name(const std::string& n) {
   if (n.empty() || n.size() > 64) return false;
   return std::all_of(n.begin(), n.end(), [](char c) {
@@ -511,6 +501,15 @@ tl::expected<DaemonConfig, ConfigProblems> load_daemon_config(const std::string&
     return tl::unexpected(ConfigProblems{Error{
         ErrorCode::kInvalidArgument, path + ": cannot read the configuration: no such file"}});
   return parse_daemon_config(*text, path, overrides);
+}
+
+bool loopback_address(const std::string& a) {
+  if (a == "localhost") return true;
+  unsigned char buf[16];
+  if (::inet_pton(AF_INET, a.c_str(), buf) == 1) return buf[0] == 127;
+  if (::inet_pton(AF_INET6, a.c_str(), buf) != 1) return false;
+  static constexpr unsigned char kLoopback6[16] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
+  return std::equal(std::begin(buf), std::end(buf), std::begin(kLoopback6));
 }
 
 std::string describe(const DaemonConfig& c) {

@@ -57,7 +57,9 @@ TEST(GoniodProcess, StartsServesAndStopsOnSigterm) {
 
     httplib::Client http(url);
     // Reads need a token too: none is 401, the read token reads.
-    EXPECT_EQ(http.Get("/api/v1/status")->status, 401);
+    auto anonymous = http.Get("/api/v1/status");
+    ASSERT_TRUE(anonymous) << goniod.log();
+    EXPECT_EQ(anonymous->status, 401);
     http.set_bearer_token_auth(read_token);
     auto status = http.Get("/api/v1/status");
     ASSERT_TRUE(status) << goniod.log();
@@ -65,7 +67,9 @@ TEST(GoniodProcess, StartsServesAndStopsOnSigterm) {
     EXPECT_EQ(json::parse(status->body)["state"], "idle");
     // Nothing runs: a pause is refused by the engine, with the control token; with the read
     // token, 403.
-    EXPECT_EQ(http.Post("/api/v1/pause", "{}", "application/json")->status, 403);
+    auto read_only = http.Post("/api/v1/pause", "{}", "application/json");
+    ASSERT_TRUE(read_only) << goniod.log();
+    EXPECT_EQ(read_only->status, 403);
     auto pause = http.Post("/api/v1/pause", {{"Authorization", "Bearer " + token}}, "{}",
                            "application/json");
     ASSERT_TRUE(pause);

@@ -79,6 +79,10 @@ tl::expected<DaemonConfig, ConfigProblems> load_daemon_config(
 tl::expected<DaemonConfig, ConfigProblems> parse_daemon_config(
     std::string_view text, const std::string& origin, const DaemonOverrides& overrides = {});
 
+// Whether an address is loopback (127.0.0.0/8, ::1, localhost): where nothing beyond this
+// host can listen in.
+bool loopback_address(const std::string& address);
+
 // A few lines for people (goniod --check-config): listen address, state folder, token,
 // store, instrument, axes, light source, camera, run settings.
 std::string describe(const DaemonConfig& config);
