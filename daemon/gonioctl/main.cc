@@ -12,8 +12,9 @@
 //   gonioctl capture [--exposure-us N] [--dark] [-o FRAME.png]
 //   gonioctl export RUN --format csv|fit|merl [--model NAME] [-o FILE] | fit RUN [--model M]
 //
-// Where the daemon is: --url, --token-file, else --state-dir DIR (env GONIOD_STATE_DIR,
-// default /var/lib/goniod) with DIR/endpoint and DIR/token (api/client.h).
+// Where the daemon is: --url (http://, or https:// through a TLS proxy, --ca-cert for its
+// CA), --token-file, else --state-dir DIR (env GONIOD_STATE_DIR, default /var/lib/goniod)
+// with DIR/endpoint, DIR/token and DIR/read-token (api/client.h).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -94,11 +95,13 @@ struct CommandLine {
 
 void add_global_options(CLI::App& app, CommandLine& c) {
   app.add_option("--url", c.client.url,
-                 "the daemon's address, http://HOST:PORT (default: from "
-                 "the state dir's endpoint file)");
+                 "the daemon's address, http://HOST:PORT or https://HOST[:PORT] through a TLS "
+                 "proxy (default: from the state dir's endpoint file)");
+  app.add_option("--ca-cert", c.client.ca_cert_file,
+                 "https: a CA certificate (PEM) to trust besides the system's, e.g. the lab's");
   app.add_option("--token-file", c.client.token_file,
-                 "the token file (default STATE_DIR/token; commands that only read fall back "
-                 "to STATE_DIR/read-token)");
+                 "the token file (default: STATE_DIR/token for commands that change something, "
+                 "STATE_DIR/read-token for those that only read)");
   app.add_option("--state-dir", c.client.state_dir,
                  "goniod's state dir (default $GONIOD_STATE_DIR, else /var/lib/goniod)");
   app.add_flag("--json", c.json, "print one JSON document on stdout instead of text");

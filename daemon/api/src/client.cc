@@ -115,6 +115,18 @@ ApiError transport_error(httplib::Error error, const std::string& url, std::stri
       return api_error(ErrorCode::kIo, fmt::format("goniod at {}: {}: the connection was cut "
                                                    "while sending the request",
                                                    url, request));
+    case httplib::Error::SSLServerVerification:
+      return api_error(
+          ErrorCode::kIo,
+          fmt::format("goniod at {}: the server's TLS certificate is not one this "
+                      "host trusts{} (give the lab's CA with --ca-cert FILE)",
+                      url,
+                      options.ca_cert_file.empty() ? std::string()
+                                                   : " nor signed by " + options.ca_cert_file));
+    case httplib::Error::SSLConnection:
+      return api_error(
+          ErrorCode::kIo,
+          fmt::format("goniod at {}: {}: the TLS handshake failed (is it https?)", url, request));
     default:
       return api_error(ErrorCode::kIo, fmt::format("goniod at {}: {}: {}", url, request,
                                                    httplib::to_string(error)));
@@ -144,16 +156,14 @@ std::string state_dir_of(const ClientOptions& options) {
 
 Result<std::string> parse_base_url(std::string_view text, std::string_view where) {
   const std::string given(text);
-  constexpr std::string_view kScheme = "http://";
-  if (text.substr(0, 8) == "https://")
+  // http:// (goniod itself, on loopback) or https:// (a TLS proxy in front of it).
+  const std::string_view scheme = text.substr(0, 8) == "https://" ? "https://" : "http://";
+  if (text.substr(0, scheme.size()) != scheme)
     return make_error(ErrorCode::kInvalidArgument,
-                      "{}: \"{}\": https is not supported (goniod serves plain HTTP, on "
-                      "loopback unless configured otherwise)",
+                      "{}: \"{}\": not an address of the form http://HOST:PORT or "
+                      "https://HOST[:PORT]",
                       where, given);
-  if (text.substr(0, kScheme.size()) != kScheme)
-    return make_error(ErrorCode::kInvalidArgument,
-                      "{}: \"{}\": not an address of the form http://HOST:PORT", where, given);
-  std::string_view rest = text.substr(kScheme.size());
+  std::string_view rest = text.substr(scheme.size());
   if (!rest.empty() && rest.back() == '/') rest.remove_suffix(1);
   if (rest.find_first_of("/?#@ \t\r\n") != std::string_view::npos)
     return make_error(ErrorCode::kInvalidArgument,
@@ -191,7 +201,7 @@ Result<std::string> parse_base_url(std::string_view text, std::string_view where
                         "{}: \"{}\": port \"{}\" must be a number in [1, 65535]", where, given,
                         std::string(port));
   }
-  return std::string(kScheme) + std::string(rest);
+  return std::string(scheme) + std::string(rest);
 }
 
 Result<std::string> read_endpoint(const std::string& state_dir) {
@@ -271,18 +281,21 @@ ApiResult<std::string> Client::token(bool control) const {
     if (!token) return fail(std::move(token).error());
     return *token;
   }
-  // The control token when it can be read; a reading call makes do with the read token.
+  // A call that changes something needs the control token; one that reads takes the read
+  // token (the least that will do, as it crosses a proxy), else the control token.
   const std::string dir = state_dir_of(options_);
-  auto token = read_client_token(dir + "/token");
-  if (token || control) {
+  if (control) {
+    auto token = read_client_token(dir + "/token");
     if (!token) return fail(std::move(token).error());
     return *token;
   }
   auto read = read_client_token(dir + "/read-token", true);
-  if (!read)
+  if (read) return *read;
+  auto token = read_client_token(dir + "/token");
+  if (!token)
     return fail(Error{read.error().code,
-                      fmt::format("{}; and {}", token.error().message, read.error().message)});
-  return *read;
+                      fmt::format("{}; and {}", read.error().message, token.error().message)});
+  return *token;
 }
 
 ApiResult<Client::Reply> Client::send(const std::string& method, const std::string& path,
@@ -292,6 +305,7 @@ ApiResult<Client::Reply> Client::send(const std::string& method, const std::stri
   const std::string request = method + " " + path;
   const auto read_timeout = long_call ? options_.long_read_timeout : options_.read_timeout;
   httplib::Client http(*base);
+  if (!options_.ca_cert_file.empty()) http.set_ca_cert_path(options_.ca_cert_file);
   http.set_connection_timeout(options_.connect_timeout);
   http.set_read_timeout(read_timeout);
   // httplib writes the headers and the body separately: without this a POST with a body waits
@@ -492,6 +506,7 @@ ApiResult<void> Client::follow_events(const EventStreamOptions& options,
       const std::string request = "GET " + path;
       auto token = this->token(false);
       httplib::Client http(*base);
+      if (!options_.ca_cert_file.empty()) http.set_ca_cert_path(options_.ca_cert_file);
       http.set_connection_timeout(options_.connect_timeout);
       http.set_read_timeout(options.read_timeout);
       if (token) http.set_bearer_token_auth(*token);

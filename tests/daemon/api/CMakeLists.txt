@@ -28,4 +28,4 @@ add_dependencies(api_server_runs_test gonio-fit)
 # a certificate the test makes (a process of its own: label sim, with the others that start
 # programs).
 gonio_add_test(api_tls_proxy_test SOURCES tls_proxy_test.cc LABEL sim
-               DEPS gonio::api client_fake_daemon PkgConfig::HTTPLIB fmt::fmt)
+               DEPS gonio::api gonio::api_client client_fake_daemon PkgConfig::HTTPLIB fmt::fmt)

@@ -28,6 +28,8 @@ TEST(ClientDiscovery, BaseUrls) {
       {"http://[::1]:8470", "http://[::1]:8470"},
       {"http://lab-pc.local:1", "http://lab-pc.local:1"},
       {"http://h:65535", "http://h:65535"},
+      {"https://lab-gonio.example.org", "https://lab-gonio.example.org"},
+      {"https://lab-gonio.example.org:8443/", "https://lab-gonio.example.org:8443"},
   };
   for (const auto& [in, out] : good) {
     auto url = gonio::api::parse_base_url(in, "--url");
@@ -35,10 +37,10 @@ TEST(ClientDiscovery, BaseUrls) {
     EXPECT_EQ(*url, out);
   }
   const std::pair<const char*, const char*> bad[] = {
-      {"https://127.0.0.1:8470",
-       "https is not supported (goniod serves plain HTTP, on loopback unless configured "
-       "otherwise)"},
-      {"127.0.0.1:8470", "not an address of the form http://HOST:PORT"},
+      {"ftp://127.0.0.1:8470",
+       "not an address of the form http://HOST:PORT or https://HOST[:PORT]"},
+      {"127.0.0.1:8470", "not an address of the form http://HOST:PORT or https://HOST[:PORT]"},
+      {"https://lab/api", "only http://HOST:PORT, without a path"},
       {"http://127.0.0.1:0", "port \"0\" must be a number in [1, 65535]"},
       {"http://127.0.0.1:65536", "port \"65536\" must be a number in [1, 65535]"},
       {"http://127.0.0.1:84x0", "port \"84x0\" must be a number in [1, 65535]"},
@@ -108,7 +110,7 @@ TEST(ClientDiscovery, EndpointMissingEmptyOrMalformed) {
   EXPECT_EQ(bad.error().code, ErrorCode::kIo);
   EXPECT_EQ(bad.error().message, dir.file("endpoint") +
                                      ": \"127.0.0.1 8470\": not an address of the form "
-                                     "http://HOST:PORT");
+                                     "http://HOST:PORT or https://HOST[:PORT]");
 
   // The client says the same, as an answer that never came (gonioctl: exit 5).
   ClientOptions options;

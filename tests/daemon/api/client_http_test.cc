@@ -44,9 +44,10 @@ struct Fixture : ::testing::Test {
 
 using ClientHttp = Fixture;
 
-// Every request carries a token: the control token where it can be read; a reading call
-// makes do with the read token; a call that changes something never does.
-TEST_F(ClientHttp, RequestsCarryTheControlTokenOrForReadsTheReadToken) {
+// Every request carries a token, the least that will do: a reading call the read token (the
+// control token when the read token cannot be read), a call that changes something the
+// control token, never the read token.
+TEST_F(ClientHttp, RequestsCarryTheReadTokenToReadAndTheControlTokenToChange) {
   daemon.answer("GET", "/api/v1/status", 200, kIdle);
   daemon.answer("POST", "/api/v1/home", 200, kIdle);
   Client c = client();
@@ -59,28 +60,29 @@ TEST_F(ClientHttp, RequestsCarryTheControlTokenOrForReadsTheReadToken) {
   auto posts = daemon.requests_to("POST", "/api/v1/home");
   ASSERT_EQ(gets.size(), 1u);
   ASSERT_EQ(posts.size(), 1u);
-  EXPECT_EQ(gets[0].authorization, "Bearer " + state.token);
+  EXPECT_EQ(gets[0].authorization, "Bearer " + state.read_token);
   EXPECT_EQ(posts[0].authorization, "Bearer " + state.token);
   EXPECT_EQ(posts[0].body, "");  // "an empty body unless shown"
 
-  // Without the control token: reads with the read token, and no POST is sent.
-  std::remove(state.dir.file("token").c_str());
+  // Without the read token a read takes the control token.
+  std::remove(state.dir.file("read-token").c_str());
   ASSERT_TRUE(c.status());
   gets = daemon.requests_to("GET", "/api/v1/status");
   ASSERT_EQ(gets.size(), 2u);
-  EXPECT_EQ(gets[1].authorization, "Bearer " + state.read_token);
+  EXPECT_EQ(gets[1].authorization, "Bearer " + state.token);
+
+  // Without either, a read goes without one (the daemon's 401 says what is missing), and no
+  // POST is sent.
+  std::remove(state.dir.file("token").c_str());
+  ASSERT_TRUE(c.status());
+  gets = daemon.requests_to("GET", "/api/v1/status");
+  ASSERT_EQ(gets.size(), 3u);
+  EXPECT_EQ(gets[2].authorization, "");
   auto refused = c.home();
   ASSERT_FALSE(refused);
   EXPECT_EQ(refused.error().code, ErrorCode::kRefused);
   EXPECT_NE(refused.error().message.find("/token"), std::string::npos) << refused.error().message;
   EXPECT_EQ(daemon.requests_to("POST", "/api/v1/home").size(), 1u);
-
-  // Without either, a read goes without one (the daemon's 401 says what is missing).
-  std::remove(state.dir.file("read-token").c_str());
-  ASSERT_TRUE(c.status());
-  gets = daemon.requests_to("GET", "/api/v1/status");
-  ASSERT_EQ(gets.size(), 3u);
-  EXPECT_EQ(gets[2].authorization, "");
 }
 
 TEST_F(ClientHttp, BodiesAndPathsAsDocsApiMdSays) {

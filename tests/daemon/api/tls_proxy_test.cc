@@ -4,7 +4,9 @@
 // nothing else changed, forwards HTTPS to an ApiServer over a FakeControl. Over TLS, with the
 // certificate verified: reads with the read token, a POST with the control token reaches the
 // engine and with the read token is refused, a request without a token gets goniod's 401, the
-// Host nginx forwards passes goniod's check, and the event stream works through the proxy (an
+// Host nginx forwards is checked by goniod (a name of its host_names passes, another gets 421),
+// gonioctl's client reads and drives over https (and refuses a certificate it does not trust),
+// and the event stream works through the proxy (an
 // event published after the stream opened arrives while the stream stays open).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -24,6 +26,7 @@
 
 #include "client_fake_daemon.h"
 #include "fake_control.h"
+#include "gonio/api/client.h"
 #include "gonio/api/server.h"
 #include "gonio/api/token.h"
 #include "test_env.h"
@@ -101,6 +104,7 @@ TEST(TlsProxy, TheExampleNginxConfigurationServesTheApiOverTls) {
   o.token = *generate_token();
   o.read_token = *generate_token();
   o.keep_alive = 200ms;
+  o.host_names = {"lab-gonio.test"};
   ApiServer server(control, o);
   ASSERT_TRUE(server.start());
 
@@ -108,7 +112,8 @@ TEST(TlsProxy, TheExampleNginxConfigurationServesTheApiOverTls) {
   std::string site =
       gonio::testing::read_file(gonio::testing::source_path("examples/nginx/goniod.conf"));
   site = replaced(site, "listen 443 ssl;", fmt::format("listen 127.0.0.1:{} ssl;", port));
-  site = replaced(site, "server_name lab-gonio.example.org;", "server_name localhost;");
+  site =
+      replaced(site, "server_name lab-gonio.example.org;", "server_name lab-gonio.test localhost;");
   site = replaced(site, "/etc/ssl/certs/lab-gonio.example.org.pem", crt);
   site = replaced(site, "/etc/ssl/private/lab-gonio.example.org.key", key);
   site = replaced(site, "proxy_pass http://127.0.0.1:8470;",
@@ -138,6 +143,21 @@ TEST(TlsProxy, TheExampleNginxConfigurationServesTheApiOverTls) {
   ASSERT_TRUE(s);
   EXPECT_EQ(json::parse(s->body)["state"], "idle");
 
+  // nginx forwards the name the client asked for: one of goniod's host_names passes, another
+  // is misdirected.
+  httplib::Headers named = read;
+  named.emplace("Host", "lab-gonio.test");
+  auto by_name = https.Get("/api/v1/status", named);
+  ASSERT_TRUE(by_name);
+  EXPECT_EQ(by_name->status, 200) << by_name->body;
+  httplib::Headers other = read;
+  other.emplace("Host", "other.test");
+  auto misdirected = https.Get("/api/v1/status", other);
+  ASSERT_TRUE(misdirected);
+  EXPECT_EQ(misdirected->status, 421) << misdirected->body;
+  EXPECT_THAT(json::parse(misdirected->body)["error"]["message"].get<std::string>(),
+              HasSubstr("Host \"other.test\" is not a name of this server"));
+
   auto anonymous = https.Get("/api/v1/status");
   ASSERT_TRUE(anonymous);
   EXPECT_EQ(anonymous->status, 401);
@@ -150,6 +170,27 @@ TEST(TlsProxy, TheExampleNginxConfigurationServesTheApiOverTls) {
   ASSERT_TRUE(home);
   EXPECT_EQ(home->status, 200) << home->body;
   EXPECT_EQ(control.calls(), std::vector<std::string>{"home"});
+
+  // gonioctl's client over https: the read token reads, the control token drives; without the
+  // test's CA the certificate is refused, saying so.
+  gonio::testing::TempDir state;
+  gonio::testing::write_file(state.file("token"), o.token + "\n");
+  gonio::testing::write_file(state.file("read-token"), o.read_token + "\n");
+  ClientOptions co;
+  co.url = fmt::format("https://localhost:{}", port);
+  co.state_dir = state.path();
+  co.ca_cert_file = crt;
+  Client client(co);
+  auto seen_status = client.status();
+  ASSERT_TRUE(seen_status) << seen_status.error().message;
+  EXPECT_EQ((*seen_status)["state"], "idle");
+  ASSERT_TRUE(client.home());
+  EXPECT_EQ(control.calls(), (std::vector<std::string>{"home", "home"}));
+  co.ca_cert_file.clear();
+  auto untrusted = Client(co).status();
+  ASSERT_FALSE(untrusted);
+  EXPECT_THAT(untrusted.error().message,
+              HasSubstr("the server's TLS certificate is not one this host trusts"));
 
   // The event stream through the proxy: an event published once the stream is open arrives
   // while the stream is still open.

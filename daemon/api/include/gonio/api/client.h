@@ -2,13 +2,15 @@
 // any C++ program can use.
 //
 // Where the daemon is, and the token that lets a client drive it:
-//   - the address: ClientOptions::url when given, else the one line `http://HOST:PORT` that
-//     goniod writes to <state dir>/endpoint once it listens (read anew for every request,
-//     so a daemon restarted on another port is found);
+//   - the address: ClientOptions::url when given (http://HOST:PORT, or https://HOST[:PORT]
+//     for a TLS proxy in front of goniod, its certificate checked against the system's CAs
+//     and ClientOptions::ca_cert_file), else the one line `http://HOST:PORT` that goniod
+//     writes to <state dir>/endpoint once it listens (read anew for every request, so a
+//     daemon restarted on another port is found);
 //   - the token (sent with every request, as `Authorization: Bearer …`): the file
-//     ClientOptions::token_file when given, else <state dir>/token (the control token), or,
-//     for a call that only reads, <state dir>/read-token when the control token cannot be
-//     read; 64 hexadecimal digits;
+//     ClientOptions::token_file when given, else for a call that changes something
+//     <state dir>/token (the control token), for one that only reads <state dir>/read-token
+//     (or the control token when the read token cannot be read); 64 hexadecimal digits;
 //   - the state dir: ClientOptions::state_dir, else $GONIOD_STATE_DIR, else /var/lib/goniod.
 //
 // Every call returns the daemon's answer or an ApiError. An answer of the daemon that is an
@@ -44,6 +46,7 @@ inline constexpr std::string_view kStateDirVariable = "GONIOD_STATE_DIR";
 struct ClientOptions {
   std::string url;         // "http://127.0.0.1:8470"; empty: <state dir>/endpoint
   std::string token_file;  // empty: <state dir>/token, or read-token for reading calls
+  std::string ca_cert_file;  // https: the CA (or certificate) to trust besides the system's
   std::string state_dir;   // empty: $GONIOD_STATE_DIR, else /var/lib/goniod
   std::chrono::milliseconds connect_timeout{5000};
   // For the answer of a quick call (status, runs, pause, …) and of one that takes
