@@ -143,12 +143,13 @@ std::span<const Migration> migrations() {
   return kMigrations;
 }
 
-Result<int> inspect(const std::string& path) {
+Result<int> inspect(const std::string& path, int busy_timeout_ms) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return 0;  // created by the writer
   if (st.st_size == 0) return 0;
   auto db = sql::Database::open(path, SQLITE_OPEN_READONLY);
   if (!db) return tl::unexpected(std::move(db.error()));
+  GONIO_TRY(db->exec(fmt::format("PRAGMA busy_timeout = {}", busy_timeout_ms)));
   auto app = db->query_int("PRAGMA application_id");
   if (!app)
     return make_error(app.error().code, "{}: not a gonio store ({})", path, app.error().message);

@@ -27,7 +27,9 @@ std::span<const Migration> migrations();
 // What a file is, examined through a read-only connection (nothing is written): the
 // schema version (0 for a missing or empty file). Refuses a file that is not a gonio store
 // or whose version is newer than kSchemaVersion, naming the file and both versions.
-Result<int> inspect(const std::string& path);
+// Waits up to `busy_timeout_ms` for a lock (another connection opening the WAL at the same
+// moment answers SQLITE_BUSY_RECOVERY until it is done).
+Result<int> inspect(const std::string& path, int busy_timeout_ms);
 
 // Applies the migrations after `from`, each in its own transaction that also sets
 // user_version, so a crash leaves the file at one version or the next.

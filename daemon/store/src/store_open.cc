@@ -130,7 +130,7 @@ Result<Store> Store::open(const std::string& path, StoreOptions options) {
 
   // What the file is, through a read-only connection: a newer or foreign file is refused
   // before anything could write to it.
-  auto version = schema::inspect(path);
+  auto version = schema::inspect(path, impl->options.busy_timeout_ms);
   if (!version) return tl::unexpected(std::move(version.error()));
   if (ro) {
     if (!std::filesystem::exists(path))

@@ -4,7 +4,12 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <atomic>
 #include <filesystem>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "gonio/store/store.h"
 #include "store_fixture.h"
@@ -150,6 +155,50 @@ TEST(StoreSchema, OneWriterAtATimeAndReadersBeside) {
   ASSERT_FALSE(none);
   EXPECT_THAT(none.error().message, HasSubstr("absent.db: no such store"));
   EXPECT_FALSE(std::filesystem::exists(dir.file("absent.db")));
+}
+
+// Readers that open at the same moment, with no connection holding the WAL index open (the
+// API server opens one per request; a burst of exports does this): the first recovers the
+// WAL index, the others wait for it (SQLITE_BUSY_RECOVERY) within the busy timeout instead of
+// failing. Twenty rounds of eight at once, every open must succeed.
+TEST(StoreSchema, ReadersOpeningAtOnceWaitForEachOther) {
+  TempDir dir;
+  const std::string path = dir.file("store.db");
+  {
+    auto writer = Store::open(path, testing::test_options());
+    ASSERT_TRUE(writer);
+    ASSERT_TRUE(writer->create_run(testing::make_run_spec(2)));
+  }
+  StoreOptions ro = testing::test_options();
+  ro.read_only = true;
+  int failures = 0;
+  std::string first_failure;
+  std::mutex mutex;
+  for (int round = 0; round < 20; ++round) {
+    std::vector<std::thread> readers;
+    std::atomic<int> ready{0};
+    for (int k = 0; k < 8; ++k) {
+      readers.emplace_back([&] {
+        ++ready;
+        while (ready.load() < 8)
+          std::this_thread::yield();
+        auto reader = Store::open(path, ro);
+        std::string why;
+        if (!reader) {
+          why = reader.error().message;
+        } else if (auto runs = reader->runs(); !runs) {
+          why = runs.error().message;
+        }
+        if (!why.empty()) {
+          std::lock_guard lock(mutex);
+          if (failures++ == 0) first_failure = why;
+        }
+      });
+    }
+    for (std::thread& t : readers)
+      t.join();
+  }
+  EXPECT_EQ(failures, 0) << first_failure;
 }
 
 }  // namespace
