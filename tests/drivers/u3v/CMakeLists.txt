@@ -4,6 +4,7 @@
 gonio_add_test(u3v_gencp_test SOURCES gencp_test.cc LABEL unit DEPS gonio::u3v)
 gonio_add_test(u3v_stream_packets_test SOURCES stream_packets_test.cc LABEL unit DEPS gonio::u3v)
 gonio_add_test(u3v_manifest_test SOURCES manifest_test.cc LABEL unit DEPS gonio::u3v)
+gonio_add_test(u3v_bootstrap_test SOURCES bootstrap_test.cc LABEL unit DEPS gonio::u3v)
 gonio_add_test(u3v_socket_transport_test SOURCES socket_transport_test.cc LABEL sim
                DEPS gonio::u3v)
 gonio_add_test(u3v_control_channel_test SOURCES control_channel_test.cc LABEL sim

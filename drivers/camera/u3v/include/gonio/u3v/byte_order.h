@@ -54,12 +54,14 @@ inline std::string load_string(std::span<const std::uint8_t> bytes, std::size_t 
   return text;
 }
 
-// Writes text NUL-padded into a field of `size` bytes, truncated to leave at least one NUL.
+// Writes text NUL-padded into a field of `size` bytes, truncated to the field: a string as
+// long as the field fills it without a NUL, as GenCP allows (a shorter one is terminated),
+// and reads back whole through load_string.
 inline void store_string(std::span<std::uint8_t> bytes, std::size_t offset, std::size_t size,
                          const std::string& text) {
   assert(offset + size <= bytes.size());
   for (std::size_t i = 0; i < size; ++i) {
-    bytes[offset + i] = i + 1 < size && i < text.size() ? static_cast<std::uint8_t>(text[i]) : 0;
+    bytes[offset + i] = i < text.size() ? static_cast<std::uint8_t>(text[i]) : 0;
   }
 }
 
