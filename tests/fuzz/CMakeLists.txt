@@ -31,3 +31,5 @@ gonio_add_fuzzer(zaber_protocol_fuzz SOURCES zaber_protocol_fuzz.cc DEPS gonio::
 gonio_add_fuzzer(scpi_protocol_fuzz SOURCES scpi_protocol_fuzz.cc DEPS gonio::light)
 gonio_add_fuzzer(sse_stream_fuzz SOURCES sse_stream_fuzz.cc DEPS gonio::api_client)
 gonio_add_fuzzer(api_requests_fuzz SOURCES api_requests_fuzz.cc DEPS gonio::api gonio::plan)
+gonio_add_fuzzer(u3v_bootstrap_fuzz SOURCES u3v_bootstrap_fuzz.cc DEPS gonio::u3v gonio::u3v_usb)
+gonio_add_fuzzer(register_map_fuzz SOURCES register_map_fuzz.cc DEPS gonio::modbus)
