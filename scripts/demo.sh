@@ -3,13 +3,9 @@
 # gonio-sim serving a glossy material (Lambert ρ = 0.05 plus a GGX lobe k_s = 0.2, α = 0.2):
 #
 #   1. installs what is missing and builds gonio;
-#   2. starts gonio-sim and goniod (each in its own folder, on free ports);
-#   3. calibrates the instrument through goniod (`gonioctl calibrate`), acting as the operator:
-#      each mount the daemon asks for (chessboard, mirror, white standard, sample) is made on
-#      the simulator's control socket, then `gonioctl continue`;
-#   4. runs a short adaptive sweep of the sample (`gonioctl submit --wait`);
-#   5. fits the run (`gonioctl fit`) and prints the fitted parameters beside the simulator's
-#      ground truth, how long each step took, and where the store, the samples and the fit are.
+#   2. runs scripts/main-job.sh on what it built: starts gonio-sim and goniod, calibrates
+#      through goniod as the operator, runs a short adaptive sweep and fits it against the
+#      simulator's ground truth.
 #
 #   bash scripts/demo.sh [--time-scale S]     (default 20: twenty simulated seconds per second)
 #
@@ -22,13 +18,6 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${GONIO_BUILD_DIR:-$root/build/demo}"
 time_scale=20
 if [ "${1:-}" = "--time-scale" ] && [ -n "${2:-}" ]; then time_scale="$2"; fi
-plan="$root/examples/plans/demo-glossy.toml"
-
-# The simulated sample: the truth the fit is compared with.
-truth_rho=0.05
-truth_ks=0.2
-truth_alpha=0.2
-
 logs="$build/logs"
 mkdir -p "$logs"
 t_all="$(date +%s.%N)"
@@ -64,184 +53,6 @@ if ! wait "$ninja_pid"; then
 fi
 echo "      built in $(awk -v a="$t_build" -v b="$(date +%s.%N)" 'BEGIN { printf "%.0f", b - a }') s ($(grep -ac '^\[' "$logs/build.log") steps; log: $logs/build.log)"
 
-out="${GONIO_DEMO_OUT:-$build/main-job}"
-rm -rf "$out"
-mkdir -p "$out/sim" "$out/goniod"
-sim_pid=""
-daemon_pid=""
-cleanup() {
-  for pid in "$daemon_pid" "$sim_pid"; do
-    if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
-      kill -TERM "$pid"
-      wait "$pid" 2>/dev/null || true
-    fi
-  done
-}
-trap cleanup EXIT
-
-now() { date +%s.%N; }
-since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
-t_start="$(now)"
-
-# wait_for FILE PID LOG: until FILE exists, failing with LOG when PID dies or 60 s pass.
-wait_for() {
-  for _ in $(seq 1 1200); do
-    [ -f "$1" ] && return 0
-    kill -0 "$2" 2>/dev/null || { echo "it stopped:"; cat "$3"; exit 1; }
-    sleep 0.05
-  done
-  echo "$1 did not appear within 60 s:"
-  cat "$3"
-  exit 1
-}
-
-say "gonio-sim: the reference instrument with a glossy sample (time scale $time_scale)"
-{
-  cat "$root/examples/ref4-sim.toml"
-  cat <<EOF
-
-# ---- the main job's sample and boards (scripts/demo.sh) ----
-[sim.camera]
-model = "lambert+ggx"
-[sim.camera.params]
-"lambert.rho" = $truth_rho
-"ggx.ks" = $truth_ks
-"ggx.alpha" = $truth_alpha
-# gonio-sim mounts one chessboard at a time: the large board serves both board steps.
-[sim.camera.target]
-squares_x = 15
-squares_y = 12
-square_m = 0.005
-plate_m = 0.1
-EOF
-} | sed 's/^warmup_s = 30.0/warmup_s = 1.0/' > "$out/sim.toml"
-"$build/bin/gonio-sim" --config "$out/sim.toml" --state-dir "$out/sim" \
-  --time-scale "$time_scale" > "$out/sim.log" 2>&1 &
-sim_pid=$!
-wait_for "$out/sim/instrument.toml" "$sim_pid" "$out/sim.log"
-
-say "goniod (log: $out/goniod.log)"
-cat > "$out/goniod.toml" <<EOF
-[daemon]
-instrument = "$out/sim/instrument.toml"
-instrument_name = "ref4-sim"
-state_dir = "$out/goniod"
-port = 0
-[daemon.calibration]
-board = { squares_x = 15, squares_y = 12, square_mm = 5 }
-large_board = { squares_x = 15, squares_y = 12, square_mm = 5 }
-EOF
-"$build/bin/goniod" --config "$out/goniod.toml" > "$out/goniod.log" 2>&1 &
-daemon_pid=$!
-wait_for "$out/goniod/endpoint" "$daemon_pid" "$out/goniod.log"
-ctl() { "$build/bin/gonioctl" --state-dir "$out/goniod" "$@"; }
-echo "      listening at $(cat "$out/goniod/endpoint")"
-
-# One line to the simulator's control socket (what an operator's hands do in the lab).
-sim_control() {
-  python3 - "$out/sim/control.sock" "$1" <<'PY'
-import socket, sys
-s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-s.connect(sys.argv[1])
-s.sendall((sys.argv[2] + "\n").encode())
-reply = b""
-while not reply.endswith(b"\n"):
-    chunk = s.recv(4096)
-    if not chunk:
-        break
-    reply += chunk
-print(reply.decode().strip())
-PY
-}
-
-# status --json's field: state, waiting.id, waiting.what, calibration.
-status_field() {
-  ctl status --json | python3 -c '
-import json, sys
-s = json.load(sys.stdin)
-keys = sys.argv[1].split(".")
-for k in keys:
-    s = s.get(k) if isinstance(s, dict) else None
-print("" if s is None else s)' "$1"
-}
-
-for _ in $(seq 1 600); do
-  [ "$(status_field state)" = "idle" ] && [ "$(status_field homed)" = "True" ] && break
-  sleep 0.2
-done
-
-say "calibrating: geometric, sensor and white reference, as the operator (docs/calibration.md)"
-t_cal="$(now)"
-ctl calibrate
-answered=""
-mounts=""
-while :; do
-  state="$(status_field state)"
-  id="$(status_field waiting.id)"
-  if [ -n "$id" ] && [ "$id" != "$answered" ]; then
-    what="$(status_field waiting.what)"
-    case "$what" in
-      mount:mirror) material=mirror ;;
-      mount:white_standard) material=white ;;
-      mount:sample) material=sample ;;
-      *) material=target ;;
-    esac
-    sim_control "camera material $material" > /dev/null
-    mounts="${mounts:+$mounts, }$material"
-    ctl continue "$id" > /dev/null
-    answered="$id"
-  elif [ "$state" != "calibrating" ] && [ -z "$id" ]; then
-    break
-  fi
-  sleep 0.2
-done
-calibration="$(status_field calibration)"
-if [ -z "$calibration" ]; then
-  echo "the calibration did not complete:"
-  tail -n 20 "$out/goniod.log"
-  exit 1
-fi
-echo "      calibrated in $(since "$t_cal") s (mounted: $mounts): $calibration"
-
-say "the sweep: $(basename "$plan") (docs/plan.md)"
-ctl check "$plan" --config "$out/sim/instrument.toml" > "$logs/check.txt"
-t_run="$(now)"
-ctl --json submit --wait "$plan" > "$out/submit.json"
-run="$(python3 -c '
-import json, sys
-r = json.load(open(sys.argv[1]))["run"]
-print(r["id"] if isinstance(r, dict) else r)' "$out/submit.json")"
-echo "      run $run finished in $(since "$t_run") s ($(grep -m1 '^targets:' "$logs/check.txt"))"
-ctl show "$run" > "$logs/run.txt"
-
-say "the samples and the fit"
-ctl export "$run" --format csv -o "$out/samples.csv"
-t_fit="$(now)"
-ctl fit "$run" --model lambert+ggx --json > "$out/fit.json"
-echo "      fitted in $(since "$t_fit") s"
-python3 - "$out/fit.json" "$out/samples.csv" "$truth_rho" "$truth_ks" "$truth_alpha" <<'PY'
-import json, sys
-fit = json.load(open(sys.argv[1]))
-fit = fit.get("fit", fit)
-rows = sum(1 for line in open(sys.argv[2]) if line.strip() and not line.startswith("#")) - 1
-truth = {"lambert.rho": float(sys.argv[3]), "ggx.ks": float(sys.argv[4]),
-         "ggx.alpha": float(sys.argv[5])}
-print(f"   {rows} samples; model {fit['model']}, termination {fit.get('termination', '?')}")
-print(f"   {'parameter':<14}{'fitted':>12}{'± stderr':>12}{'truth':>10}{'error':>9}")
-for name, value in fit["params"].items():
-    err = fit.get("stderr", {}).get(name)
-    t = truth.get(name)
-    e = "" if t is None else f"{100 * (value - t) / t:+.2f} %"
-    es = "" if err is None else f"{err:.2g}"
-    ts = "" if t is None else f"{t:g}"
-    print(f"   {name:<14}{value:>12.5g}{es:>12}{ts:>10}{e:>9}")
-m = fit.get("metrics", {})
-print(f"   rmse {m.get('rmse', float('nan')):.3g} sr⁻¹, log rmse {m.get('log_rmse', float('nan')):.3g}")
-PY
-
-echo "done: the main job in $(since "$t_start") s, $(since "$t_all") s with the set-up"
-echo "   store:       $out/goniod/gonio.sqlite (gonio-fit --store ... --run $run reads it too)"
-echo "   samples:     $out/samples.csv"
-echo "   fit:         $out/fit.json"
-echo "   calibration: $out/goniod/calibration/calibration.json"
-echo "   logs:        $out/goniod.log, $out/sim.log, $logs/ (install, build, check, run)"
+bash "$root/scripts/main-job.sh" --bin "$build/bin" --out "${GONIO_DEMO_OUT:-$build/main-job}" \
+  --time-scale "$time_scale" --first-step 3 --steps "$steps"
+echo "the main job and its set-up took $(awk -v a="$t_all" -v b="$(date +%s.%N)" 'BEGIN { printf "%.0f", b - a }') s"
