@@ -15,6 +15,7 @@ gonio_add_library(calibration
     src/intrinsics_calibration.cc
     src/masked_least_squares.cc
     src/mirror_scan.cc
+    src/patch_curvature.cc
     src/pipeline.cc
     src/pixel_geometry.cc
     src/sensor_calibration.cc

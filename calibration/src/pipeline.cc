@@ -10,6 +10,7 @@
 #include "gonio/kinematics/direction.h"
 #include "gonio/kinematics/rotation.h"
 #include "linear_image_check.h"
+#include "patch_curvature.h"
 
 namespace gonio::calibration {
 namespace {
@@ -19,13 +20,13 @@ constexpr std::pair<std::uint16_t, const char*> kFlagNames[] = {
     {kPatchOffSample, "off_sample"}, {kPatchGrazing, "grazing"},
     {kPatchTooFewPixels, "too_few"}, {kPatchDefect, "defect"},
     {kPatchNoSignal, "no_signal"},   {kPatchRelative, "relative"},
-    {kPatchNegative, "negative"}};
+    {kPatchNegative, "negative"},    {kPatchUncorrected, "uncorrected"}};
 
 // Sums of a set of pixels' geometry, for their mean directions and positions.
 struct GeometrySum {
   int n = 0;
   double wi[3] = {0, 0, 0}, wo[3] = {0, 0, 0};
-  double px = 0, py = 0, u = 0, v = 0;
+  double px = 0, py = 0, u = 0, v = 0, uu = 0, uv = 0, vv = 0;
 
   void add(const PixelRows& rows, std::size_t k, double u_px, double v_px) {
     ++n;
@@ -39,6 +40,9 @@ struct GeometrySum {
     py += rows.point_y[k];
     u += u_px;
     v += v_px;
+    uu += u_px * u_px;
+    uv += u_px * v_px;
+    vv += v_px * v_px;
   }
   // Mean directions (unnormalised: their sums), the point in mm and the image position.
   void into(PatchSample& s, Vec3d& sum_wi, Vec3d& sum_wo) const {
@@ -48,6 +52,17 @@ struct GeometrySum {
     s.y_mm = 1e3 * py / n;
     s.u_px = u / n;
     s.v_px = v / n;
+  }
+  // The pixel positions' mean and covariance.
+  PatchMoments moments() const {
+    PatchMoments m;
+    if (n == 0) return m;
+    m.u = u / n;
+    m.v = v / n;
+    m.suu = std::max(0.0, uu / n - m.u * m.u);
+    m.suv = uv / n - m.u * m.v;
+    m.svv = std::max(0.0, vv / n - m.v * m.v);
+    return m;
   }
 };
 
@@ -152,12 +167,26 @@ struct BinPlace {
   double centre_u = 0, centre_v = 0;
 };
 
-// The patch's directions (unnormalised) and position: from the used pixels, else from those
-// on the sample, else from the bin's centre ray.
+// The ray through the patch's image position (u_px, v_px) into its directions and point; false
+// where it misses the sample plane.
+bool ray_geometry(const PoseGeometry& pose, PatchSample& s, Vec3d& wi, Vec3d& wo) {
+  const PixelRay ray = pose.at(s.u_px, s.v_px);
+  if (!ray.hit) return false;
+  wi = ray.wi;
+  wo = ray.wo;
+  s.x_mm = 1e3 * ray.point.x;
+  s.y_mm = 1e3 * ray.point.y;
+  return true;
+}
+
+// The patch's directions (unnormalised) and position: those of the ray through the used
+// pixels' mean position (where the curvature-corrected value belongs), else the means of
+// those on the sample, else the bin's centre ray.
 void patch_geometry(const Accumulator& a, const BinPlace& place, const PoseGeometry& pose,
                     PatchSample& s, Vec3d& wi, Vec3d& wo) {
   if (a.used.n > 0) {
     a.used.into(s, wi, wo);
+    ray_geometry(pose, s, wi, wo);  // else the means stay
     return;
   }
   if (a.on_sample.n > 0) {
@@ -166,13 +195,7 @@ void patch_geometry(const Accumulator& a, const BinPlace& place, const PoseGeome
   }
   s.u_px = place.centre_u;
   s.v_px = place.centre_v;
-  const PixelRay ray = pose.at(s.u_px, s.v_px);
-  if (ray.hit) {
-    wi = ray.wi;
-    wo = ray.wo;
-    s.x_mm = 1e3 * ray.point.x;
-    s.y_mm = 1e3 * ray.point.y;
-  } else {
+  if (!ray_geometry(pose, s, wi, wo)) {
     // The ray misses the plane: the directions from the sample's centre.
     wi = pose.light_sample();
     wo = pose.camera_sample();
@@ -329,6 +352,8 @@ Result<std::vector<PatchSample>> Pipeline::process(const LinearImage& image, con
   const int bins_y = (height + bin - 1) / bin;
 
   std::vector<PatchSample> out;
+  std::vector<PatchMoments> moments;
+  PatchGrid grid{bins_x, bins_y, std::vector<int>(std::size_t(bins_x) * std::size_t(bins_y), -1)};
   std::vector<Accumulator> acc;
   for (int by = 0; by < bins_y; ++by) {
     const int row0 = by * bin;
@@ -343,8 +368,18 @@ Result<std::vector<PatchSample>> Pipeline::process(const LinearImage& image, con
       const BinPlace place{bx, by,
                            image.roi.x + bx * bin + 0.5 * (std::min(bin, width - bx * bin) - 1),
                            image.roi.y + row0 + 0.5 * (rows_here - 1)};
+      grid.index[std::size_t(by) * std::size_t(bins_x) + std::size_t(bx)] = int(out.size());
       out.push_back(patch_of(a, place, pose, rules, options_.min_pixels, calibration_.relative));
+      moments.push_back(a.used.moments());
     }
+  }
+  correct_curvature(out, moments, grid, bin, options_.min_pixels);
+  for (PatchSample& s : out) {
+    s.sigma_sys = std::abs(s.brdf) * rules.rel_sigma_c;
+    if (s.pixels > 0 && s.brdf < 0)
+      s.flags |= kPatchNegative;
+    else
+      s.flags &= std::uint16_t(~kPatchNegative);
   }
   return out;
 }

@@ -15,6 +15,10 @@ gonio_add_test(calibration_white_reference_test SOURCES white_reference_test.cc 
                DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_pipeline_test SOURCES pipeline_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
+gonio_add_test(calibration_patch_curvature_test SOURCES patch_curvature_test.cc LABEL unit
+               DEPS gonio::calibration)
+target_include_directories(calibration_patch_curvature_test PRIVATE
+                           ${PROJECT_SOURCE_DIR}/calibration/src)
 gonio_add_test(calibration_set_test SOURCES calibration_set_test.cc LABEL unit
                DEPS gonio::calibration)
 # The issue's accuracy requirements through the whole chain (sensor calibration, planned

@@ -1,6 +1,7 @@
 // The pipeline against the simulator's truth: a Lambertian sample to 0.5 % at many poses
-// after the white reference, z-scores with noise, a glossy sample against the truth averaged
-// over each bin, the flags at grazing, shadowed and off-sample poses, and the sample file.
+// after the white reference, z-scores with noise, a glossy sample against the truth at each
+// patch's position (the curvature correction, patch_curvature.h), the flags at grazing, shadowed
+// and off-sample poses, and the sample file.
 #include "gonio/calibration/pipeline.h"
 
 #include <gtest/gtest.h>
@@ -133,7 +134,7 @@ TEST(Pipeline, TheCertificatesUncertaintyEntersTheSystematicSigmaOnly) {
       << refused.error().message;
 }
 
-TEST(Pipeline, GlossyAgainstTheTruthAveragedOverEachBin) {
+TEST(Pipeline, GlossyAgainstTheTruthAtEachPatchsPosition) {
   const Instrument inst;
   const PipelineCalibration cal = inst.calibrate(false);
   brdf::Model model = *brdf::make_model("lambert+ggx");
@@ -143,40 +144,51 @@ TEST(Pipeline, GlossyAgainstTheTruthAveragedOverEachBin) {
   auto material = sim::Material::analytic(model, params);
   ASSERT_TRUE(material) << material.error().message;
   CalibrationRig rig(inst.options, *material);
-  double worst = 0;
+  double worst = 0, worst_mean = 0;
   std::size_t compared = 0;
   for (const Joints& j : {pose_for(30, 0, 30, 180), pose_for(45, 0, 40, 180)}) {
     auto patches = process(linear_from_rates(rig.rates(j, {.roi = kSampleRoi})), j, cal);
     ASSERT_TRUE(patches) << patches.error().message;
     const sim::ScenePose sp = rig.scene().pose(j);
-    // The truth per bin: the mean of the simulator's f_r over the bin's pixels (complete,
-    // unflagged bins only, so every pixel was used).
-    std::vector<std::pair<double, double>> pairs;
+    // The truth: the simulator's f_r at the patch's image position (its pixel centres are at
+    // half-integers, the pipeline's at integers). Beside it, the mean of the simulator's f_r
+    // over the bin's pixels, which the uncorrected mean would match (complete, unflagged
+    // bins only, so every pixel was used).
+    struct Compared {
+      double measured, at_centre, bin_mean;
+    };
+    std::vector<Compared> rows;
     double peak = 0;
     for (const PatchSample& p : *patches) {
       if (p.flags != 0 || p.pixels != 256) continue;
-      double t = 0;
+      double mean = 0;
       for (int dy = 0; dy < 16; ++dy) {
         for (int dx = 0; dx < 16; ++dx) {
           const double u = kSampleRoi.offset_x + p.bin_col * 16 + dx + 0.5;
           const double v = kSampleRoi.offset_y + p.bin_row * 16 + dy + 0.5;
-          t += rig.scene().trace(sp, {}, u, v).brdf;
+          mean += rig.scene().trace(sp, {}, u, v).brdf;
         }
       }
-      t /= 256;
-      peak = std::max(peak, t);
-      pairs.emplace_back(p.brdf, t);
+      mean /= 256;
+      const double centre = rig.scene().trace(sp, {}, p.u_px + 0.5, p.v_px + 0.5).brdf;
+      peak = std::max(peak, centre);
+      rows.push_back({p.brdf, centre, mean});
     }
-    for (const auto& [m, t] : pairs) {
-      if (t < 1e-3 * peak) continue;
-      worst = std::max(worst, std::abs(m / t - 1));
+    for (const Compared& c : rows) {
+      if (c.at_centre < 1e-3 * peak) continue;
+      worst = std::max(worst, std::abs(c.measured / c.at_centre - 1));
+      worst_mean = std::max(worst_mean, std::abs(c.bin_mean / c.at_centre - 1));
       ++compared;
     }
   }
-  std::printf("glossy lambert+ggx (α = 0.2): %zu patches, worst |f_r/truth − 1| = %.2e\n", compared,
-              worst);
+  std::printf(
+      "glossy lambert+ggx (α = 0.2): %zu patches, worst |f_r/truth − 1| = %.2e (the bins' "
+      "mean f_r: %.2e)\n",
+      compared, worst, worst_mean);
   EXPECT_GT(compared, 500u);
-  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(worst, 2e-5);
+  // The curvature correction is what brings the patches to the truth at their position.
+  EXPECT_GT(worst_mean, 5 * worst);
 }
 
 TEST(Pipeline, FlagsAtGrazingShadowedAndOffSamplePoses) {

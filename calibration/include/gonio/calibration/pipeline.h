@@ -8,12 +8,16 @@
 // A patch is a bin of bin_px × bin_px sensor pixels of the image's ROI (tiled from the ROI's
 // corner; the last row and column of bins may be smaller). Its value is the plain mean of
 // its usable pixels' f_r (unweighted: weights from signal-dependent variances would bias
-// it), σ = sqrt(Σ var(f_r))/n the statistical standard deviation of that mean, and
+// it), σ = sqrt(Σ var(f_r))/n the statistical standard deviation of that mean, each then
+// corrected for the curvature of f_r across the patch, estimated from the neighbouring
+// patches (patch_curvature.h: the mean is f_r at the patch's mean pixel position plus
+// ½ tr(H S), a bias that widens glossy lobes), and
 // sigma_systematic = f_r sqrt((σ_C / C)² + u_cert²) the part common to every sample of the
 // run (the instrument constant's standard error and the white standard's certified
 // uncertainty, PipelineCalibration), kept apart so that a fit can treat it as the
-// correlated scale error it is. Directions are the normalised means of the usable pixels'
-// ω_i, ω_o (θ, φ in degrees, docs/reference.md §2.2), the point and the image position their means.
+// correlated scale error it is. The image position is the mean of the used pixels'; the
+// directions (θ, φ in degrees, docs/reference.md §2.2) and the point are those of the ray
+// through that position, where the corrected value belongs.
 //
 // A pixel is usable when its ray meets the sample plane inside the sample less the edge
 // margin, the lamp is in front (cos θ_i > 0), θ_i and θ_o are within the grazing limit and
@@ -50,6 +54,8 @@ enum PatchFlag : std::uint16_t {
   kPatchRelative = 1 << 7,      // uncalibrated: brdf in relative units, no absolute scale
                                 // (reject for an absolute fit, keep for a relative one)
   kPatchNegative = 1 << 8,      // the mean f_r was negative (noise); the file says 0 (reject)
+  kPatchUncorrected = 1 << 9,   // the value is the plain mean: its curvature correction could
+                                // not be estimated or was too large (kept)
 };
 inline constexpr std::uint16_t kPatchRejectMask = kPatchSaturated | kPatchShadowed | kPatchGrazing |
                                                   kPatchTooFewPixels | kPatchRelative |
