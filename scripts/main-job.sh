@@ -10,16 +10,22 @@
 #   4. fits the run (`gonioctl fit`) and prints the fitted parameters beside the simulator's
 #      ground truth, how long each step took, and where the store, the samples and the fit are.
 #
-#   bash scripts/main-job.sh --bin DIR --out DIR [--time-scale S] [--first-step N --steps M]
+#   bash scripts/main-job.sh --bin DIR --out DIR [--time-scale S] [--margin-pct P]
+#                            [--first-step N --steps M]
 #
 # --bin holds gonio-sim, goniod, gonioctl and gonio-fit; everything the job writes goes to
 # --out (emptied first). The time scale defaults to 20 simulated seconds per second.
+# It exits with status 3 when a fitted parameter misses the simulator's truth by more than
+# P % of the truth (default 0.05 %; the job's errors were 0.009 % and less when this margin
+# was set), and with the failing step's status when anything else fails. The sim-label
+# test main_job runs it.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin=""
 out=""
 time_scale=20
+margin_pct=0.05
 step=0
 steps=5
 while [ $# -gt 0 ]; do
@@ -27,6 +33,7 @@ while [ $# -gt 0 ]; do
     --bin) bin="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --time-scale) time_scale="$2"; shift 2 ;;
+    --margin-pct) margin_pct="$2"; shift 2 ;;
     --first-step) step=$(($2 - 1)); shift 2 ;;
     --steps) steps="$2"; shift 2 ;;
     *) echo "main-job.sh: unknown argument '$1' (see the comment at the top)" >&2; exit 64 ;;
@@ -59,6 +66,7 @@ cleanup() {
   done
 }
 trap cleanup EXIT
+trap 'exit 143' TERM INT
 
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
@@ -200,8 +208,11 @@ ctl export "$run" --format csv -o "$out/samples.csv"
 t_fit="$(now)"
 ctl fit "$run" --model lambert+ggx --json > "$out/fit.json"
 echo "      fitted in $(since "$t_fit") s"
-python3 - "$out/fit.json" "$out/samples.csv" "$truth_rho" "$truth_ks" "$truth_alpha" <<'PY'
+fit_ok=0
+python3 - "$out/fit.json" "$out/samples.csv" "$truth_rho" "$truth_ks" "$truth_alpha" \
+  "$margin_pct" <<'PY' || fit_ok=$?
 import json, sys
+margin = float(sys.argv[6])
 fit = json.load(open(sys.argv[1]))
 fit = fit.get("fit", fit)
 rows = sum(1 for line in open(sys.argv[2]) if line.strip() and not line.startswith("#")) - 1
@@ -218,6 +229,13 @@ for name, value in fit["params"].items():
     print(f"   {name:<14}{value:>12.5g}{es:>12}{ts:>10}{e:>9}")
 m = fit.get("metrics", {})
 print(f"   rmse {m.get('rmse', float('nan')):.3g} sr⁻¹, log rmse {m.get('log_rmse', float('nan')):.3g}")
+missed = [f"{name} {100 * (fit['params'].get(name, float('nan')) - t) / t:+.3f} %"
+          for name, t in truth.items()
+          if not abs(100 * (fit["params"].get(name, float("nan")) - t) / t) <= margin]
+if missed:
+    print(f"   the fit misses the truth by more than {margin:g} %: {', '.join(missed)}")
+    sys.exit(3)
+print(f"   every parameter within {margin:g} % of the truth")
 PY
 
 echo "done: the main job in $(since "$t_start") s"
@@ -226,3 +244,4 @@ echo "   samples:     $out/samples.csv"
 echo "   fit:         $out/fit.json"
 echo "   calibration: $out/goniod/calibration/calibration.json"
 echo "   logs:        $out/goniod.log, $out/sim.log, $logs/ (check, run)"
+exit "$fit_ok"
