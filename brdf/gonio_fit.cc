@@ -360,6 +360,7 @@ int write_outliers(const std::string& path, const brdf::SampleSet& all, const br
   out.has_sigma = all.has_sigma;
   out.has_weight = all.has_weight;
   out.has_channel = all.has_channel;
+  out.has_sigma_sys = all.has_sigma_sys;
   out.extra_columns = all.extra_columns;
   for (std::string c : {"index", "line", "robust_weight"}) {
     // A name the file's own columns already have gets "fit_" in front until it is new.

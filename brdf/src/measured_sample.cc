@@ -19,6 +19,7 @@ SampleSet measured_sample_set(std::string origin, std::vector<std::string> leadi
   set.origin = std::move(origin);
   set.has_brdf = true;
   set.has_sigma = true;
+  set.has_sigma_sys = true;
   set.extra_columns = std::move(leading);
   for (const std::string_view c : kMeasuredColumns)
     set.extra_columns.emplace_back(c);
@@ -34,6 +35,7 @@ void append_measured(SampleSet& set, const MeasuredSample& m,
   s.phi_o_deg = m.phi_o_deg;
   s.brdf = m.brdf;
   s.sigma = m.sigma;
+  s.sigma_sys = m.sigma_sys;
   s.line = set.samples.size() + 1;
   set.samples.push_back(s);
   std::vector<std::string> extra = std::move(leading_values);

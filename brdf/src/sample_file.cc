@@ -33,6 +33,8 @@ constexpr std::string_view kVersionLine = "# gonio samples format_version=1";
 enum Column : int { kThetaI, kPhiI, kThetaO, kPhiO, kBrdf, kSigma, kChannel, kWeight, kCount };
 constexpr std::array<std::string_view, kCount> kColumnNames = {
     "theta_i", "phi_i", "theta_o", "phi_o", "brdf", "sigma", "channel", "weight"};
+// An extra column (kept as one) that is also read as a number: Sample::sigma_sys.
+constexpr std::string_view kSigmaSysColumn = "sigma_sys";
 
 // Splits one CSV record; quoted fields may hold commas and doubled quotes (no newlines).
 Result<std::vector<std::string>> split_record(std::string_view line) {
@@ -100,6 +102,7 @@ std::string quote_if_needed(const std::string& s) {
 struct Header {
   std::array<int, kCount> index;
   std::vector<int> extra_index;
+  int sigma_sys = -1;  // the extra column sigma_sys, read as a number too
   std::size_t fields = 0;
 
   Header() { index.fill(-1); }
@@ -139,6 +142,7 @@ Result<Header> parse_header(const std::vector<std::string>& fields, std::size_t 
         if (fields[static_cast<std::size_t>(e)] == name)
           return make_error(ErrorCode::kInvalidArgument, "{}: line {}: column '{}' appears twice",
                             set->origin, line_no, name);
+      if (name == kSigmaSysColumn) h.sigma_sys = static_cast<int>(c);
       h.extra_index.push_back(static_cast<int>(c));
       set->extra_columns.push_back(name);
     }
@@ -157,6 +161,7 @@ Result<Header> parse_header(const std::vector<std::string>& fields, std::size_t 
   set->has_sigma = h.at(kSigma) >= 0;
   set->has_weight = h.at(kWeight) >= 0;
   set->has_channel = h.at(kChannel) >= 0;
+  set->has_sigma_sys = h.sigma_sys >= 0;
   return h;
 }
 
@@ -188,7 +193,7 @@ struct BadRows {
 // and where it goes in the Sample. One table, built from the header, serves the fast path and
 // read_row, which describes a bad row, so that both accept exactly the same values.
 struct NumberColumn {
-  Column column;
+  std::string_view name;
   std::size_t field;
   double lo, hi;
   bool lo_open;  // (lo, hi] rather than [lo, hi]
@@ -200,7 +205,7 @@ struct RowPlan {
   int channel = -1;                   // the channel's field, -1: none
   std::vector<std::size_t> extras;    // the fields of the extra columns, in file order
   std::size_t fields = 0;             // fields a row must have
-  bool sigma = false, weight = false;  // whether the rows have them
+  bool sigma = false, weight = false, sigma_sys = false;  // whether the rows have them
 };
 
 // The plan of a read that keeps the rows' text (the channel, the extra columns) or not.
@@ -209,7 +214,8 @@ RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions&
   RowPlan plan;
   const double t = options.max_theta_deg;
   auto add = [&](Column c, double lo, double hi, bool lo_open, double Sample::*member) {
-    plan.numbers.push_back({c, static_cast<std::size_t>(h.at(c)), lo, hi, lo_open, member});
+    plan.numbers.push_back({kColumnNames[static_cast<std::size_t>(c)],
+                            static_cast<std::size_t>(h.at(c)), lo, hi, lo_open, member});
   };
   add(kThetaI, 0, t, false, &Sample::theta_i_deg);
   add(kPhiI, -360, 360, false, &Sample::phi_i_deg);
@@ -218,6 +224,9 @@ RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions&
   if (set.has_brdf) add(kBrdf, 0, HUGE_VAL, false, &Sample::brdf);
   if (set.has_sigma) add(kSigma, 0, HUGE_VAL, true, &Sample::sigma);
   if (set.has_weight) add(kWeight, 0, HUGE_VAL, false, &Sample::weight);
+  if (set.has_sigma_sys)
+    plan.numbers.push_back({kSigmaSysColumn, static_cast<std::size_t>(h.sigma_sys), 0, HUGE_VAL,
+                            false, &Sample::sigma_sys});
   if (set.has_channel && keep_text) plan.channel = h.at(kChannel);
   if (keep_text)
     for (int e : h.extra_index)
@@ -225,6 +234,7 @@ RowPlan row_plan(const Header& h, const SampleSet& set, const SampleReadOptions&
   plan.fields = h.fields;
   plan.sigma = set.has_sigma;
   plan.weight = set.has_weight;
+  plan.sigma_sys = set.has_sigma_sys;
   return plan;
 }
 
@@ -237,7 +247,7 @@ bool in_range(double v, const NumberColumn& n) {
 void read_number(const std::vector<std::string>& fields, const NumberColumn& n, double* out,
                  std::vector<std::string>* row_errors) {
   const std::string& raw = fields[n.field];
-  const std::string_view name = kColumnNames[static_cast<std::size_t>(n.column)];
+  const std::string_view name = n.name;
   const auto v = parse_double(raw);
   if (!v) {
     row_errors->push_back(fmt::format("{} = \"{}\": not a number", name, raw));
@@ -312,12 +322,13 @@ struct LineMessage {
 
 // A fitted row of the fitter's arrays; make_fit_data and a read into a FitData both add their
 // rows through it, so that both give the same doubles.
-void append_fit_row(const Sample& s, bool sigma, bool weight, FitData* d) {
+void append_fit_row(const Sample& s, bool sigma, bool weight, bool sigma_sys, FitData* d) {
   d->wi.push_back(direction_from_angles_deg(s.theta_i_deg, s.phi_i_deg));
   d->wo.push_back(direction_from_angles_deg(s.theta_o_deg, s.phi_o_deg));
   d->f.push_back(s.brdf);
   if (sigma) d->sigma.push_back(s.sigma);
   if (weight) d->weight.push_back(s.weight);
+  if (sigma_sys) d->sigma_sys.push_back(s.sigma_sys);
 }
 
 template <typename T>
@@ -357,19 +368,21 @@ struct SampleRows {
 struct FitRows {
   static constexpr bool kKeepsText = false;
   FitData data;
-  bool sigma = false, weight = false;
+  bool sigma = false, weight = false, sigma_sys = false;
 
   void reserve(std::size_t n, const RowPlan& plan) {
     sigma = plan.sigma;
     weight = plan.weight;
+    sigma_sys = plan.sigma_sys;
     reserve_large(n, &data.wi);
     reserve_large(n, &data.wo);
     reserve_large(n, &data.f);
     if (sigma) reserve_large(n, &data.sigma);
     if (weight) reserve_large(n, &data.weight);
+    if (sigma_sys) reserve_large(n, &data.sigma_sys);
   }
   void add(Sample&& s, std::size_t /*line_no*/, std::vector<std::string>&& /*extras*/) {
-    append_fit_row(s, sigma, weight, &data);
+    append_fit_row(s, sigma, weight, sigma_sys, &data);
   }
   void append(FitRows&& later, std::size_t /*line_offset*/) {
     auto join = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
@@ -378,6 +391,7 @@ struct FitRows {
     join(data.f, later.data.f);
     join(data.sigma, later.data.sigma);
     join(data.weight, later.data.weight);
+    join(data.sigma_sys, later.data.sigma_sys);
   }
 };
 
@@ -740,8 +754,9 @@ Result<FitData> make_fit_data(const SampleSet& samples) {
   d.f.reserve(n);
   if (samples.has_sigma) d.sigma.reserve(n);
   if (samples.has_weight) d.weight.reserve(n);
+  if (samples.has_sigma_sys) d.sigma_sys.reserve(n);
   for (const Sample& s : samples.samples)
-    append_fit_row(s, samples.has_sigma, samples.has_weight, &d);
+    append_fit_row(s, samples.has_sigma, samples.has_weight, samples.has_sigma_sys, &d);
   return d;
 }
 

@@ -166,6 +166,7 @@ void expect_same_sets(const SampleSet& a, const SampleSet& b, const std::string&
   EXPECT_EQ(a.has_sigma, b.has_sigma);
   EXPECT_EQ(a.has_weight, b.has_weight);
   EXPECT_EQ(a.has_channel, b.has_channel);
+  EXPECT_EQ(a.has_sigma_sys, b.has_sigma_sys);
   EXPECT_EQ(a.extra_columns, b.extra_columns);
   EXPECT_EQ(a.extra_values, b.extra_values);
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -178,6 +179,7 @@ void expect_same_sets(const SampleSet& a, const SampleSet& b, const std::string&
     EXPECT_EQ(x.brdf, y.brdf) << i;
     EXPECT_EQ(x.sigma, y.sigma) << i;
     EXPECT_EQ(x.weight, y.weight) << i;
+    EXPECT_EQ(x.sigma_sys, y.sigma_sys) << i;
     EXPECT_EQ(x.channel, y.channel) << i;
     EXPECT_EQ(x.line, y.line) << i;
   }
@@ -205,6 +207,7 @@ void expect_same_fit_data(const FitData& a, const FitData& b, const std::string&
   EXPECT_EQ(a.f, b.f);
   EXPECT_EQ(a.sigma, b.sigma);
   EXPECT_EQ(a.weight, b.weight);
+  EXPECT_EQ(a.sigma_sys, b.sigma_sys);
   for (std::size_t i = 0; i < a.size(); ++i) {
     for (const auto& [u, v] : {std::pair{a.wi[i], b.wi[i]}, std::pair{a.wo[i], b.wo[i]}}) {
       EXPECT_EQ(u.x, v.x) << i;
@@ -526,6 +529,51 @@ TEST(SampleFile, FitDataReadGivesTheArraysOfTheRows) {
       parse_fit_data("theta_i,phi_i,theta_o,phi_o\n1,2,3,4\n", "dirs.csv", directions_only);
   ASSERT_FALSE(no_brdf);
   EXPECT_THAT(no_brdf.error().message, HasSubstr("dirs.csv: line 1: the header has no 'brdf'"));
+}
+
+// The pipeline's sigma_sys column: an extra column kept as text, and a number ≥ 0 read into
+// Sample::sigma_sys and FitData::sigma_sys by both readers; a bad value is a bad row.
+TEST(SampleFile, TheSigmaSysColumnIsReadAsANumberAndKept) {
+  const std::string text =
+      "theta_i,phi_i,theta_o,phi_o,brdf,sigma,sigma_sys,pixels\n"
+      "10,0,20,180,0.5,0.01,2.5e-05,256\n"
+      "30,45,60,-135,2,0.02,0,12\n";
+  auto set = parse_samples(text, "sys.csv");
+  ASSERT_TRUE(set) << set.error().message;
+  EXPECT_TRUE(set->has_sigma_sys);
+  EXPECT_EQ(set->samples[0].sigma_sys, 2.5e-05);
+  EXPECT_EQ(set->samples[1].sigma_sys, 0);
+  EXPECT_EQ(set->extra_columns, (std::vector<std::string>{"sigma_sys", "pixels"}));
+  EXPECT_EQ(set->extra_values[0][0], "2.5e-05");
+  auto from_set = make_fit_data(*set);
+  ASSERT_TRUE(from_set);
+  EXPECT_EQ(from_set->sigma_sys, (std::vector<double>{2.5e-05, 0}));
+  auto direct = parse_fit_data(text, "sys.csv");
+  ASSERT_TRUE(direct) << direct.error().message;
+  expect_same_fit_data(*from_set, *direct, "sigma_sys");
+  // Written and read back: the same column, the same values.
+  auto back = parse_samples(format_samples(*set), "back.csv");
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_TRUE(back->has_sigma_sys);
+  EXPECT_EQ(back->extra_columns, set->extra_columns);
+  EXPECT_EQ(back->extra_values, set->extra_values);
+  ASSERT_EQ(back->size(), 2u);
+  EXPECT_EQ(back->samples[0].sigma_sys, 2.5e-05);
+  // Without the column: no values, as before.
+  auto bare = parse_fit_data("theta_i,phi_i,theta_o,phi_o,brdf\n10,0,20,180,0.5\n", "b.csv");
+  ASSERT_TRUE(bare);
+  EXPECT_TRUE(bare->sigma_sys.empty());
+  const std::string bad =
+      "theta_i,phi_i,theta_o,phi_o,brdf,sigma_sys\n10,0,20,180,0.5,-1\n10,0,20,180,0.5,x\n"
+      "10,0,20,180,0.5,inf\n";
+  auto a = parse_samples(bad, "bad.csv");
+  auto b = parse_fit_data(bad, "bad.csv");
+  ASSERT_FALSE(a);
+  ASSERT_FALSE(b);
+  EXPECT_EQ(a.error().message, b.error().message);
+  EXPECT_THAT(a.error().message, HasSubstr("line 2: sigma_sys = -1: must be in [0, inf]"));
+  EXPECT_THAT(a.error().message, HasSubstr("line 3: sigma_sys = \"x\": not a number"));
+  EXPECT_THAT(a.error().message, HasSubstr("line 4: sigma_sys = inf: not a finite number"));
 }
 
 // A file of a few megabytes, read in parallel chunks, mapped or not.

@@ -45,21 +45,22 @@ bool same_data(const FitData& a, const FitData& b) {
         return false;
   }
   return same_values(a.f, b.f) && same_values(a.sigma, b.sigma) &&
-         same_values(a.weight, b.weight);
+         same_values(a.weight, b.weight) && same_values(a.sigma_sys, b.sigma_sys);
 }
 
 bool same_samples(const SampleSet& a, const SampleSet& b) {
   if (a.size() != b.size() || a.has_brdf != b.has_brdf || a.has_sigma != b.has_sigma ||
       a.has_weight != b.has_weight || a.has_channel != b.has_channel ||
-      a.extra_columns != b.extra_columns || a.extra_values != b.extra_values)
+      a.has_sigma_sys != b.has_sigma_sys || a.extra_columns != b.extra_columns ||
+      a.extra_values != b.extra_values)
     return false;
   for (std::size_t k = 0; k < a.size(); ++k) {
     const Sample &s = a.samples[k], &t = b.samples[k];
-    for (const auto& [x, y] : {std::pair{s.theta_i_deg, t.theta_i_deg},
-                               std::pair{s.phi_i_deg, t.phi_i_deg},
-                               std::pair{s.theta_o_deg, t.theta_o_deg},
-                               std::pair{s.phi_o_deg, t.phi_o_deg}, std::pair{s.brdf, t.brdf},
-                               std::pair{s.sigma, t.sigma}, std::pair{s.weight, t.weight}})
+    for (const auto& [x, y] :
+         {std::pair{s.theta_i_deg, t.theta_i_deg}, std::pair{s.phi_i_deg, t.phi_i_deg},
+          std::pair{s.theta_o_deg, t.theta_o_deg}, std::pair{s.phi_o_deg, t.phi_o_deg},
+          std::pair{s.brdf, t.brdf}, std::pair{s.sigma, t.sigma}, std::pair{s.weight, t.weight},
+          std::pair{s.sigma_sys, t.sigma_sys}})
       if (!same_bits(x, y)) return false;
     if (s.channel != t.channel) return false;
   }

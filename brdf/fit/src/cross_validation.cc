@@ -39,6 +39,7 @@ FitData take(const FitData& d, const std::vector<std::size_t>& indices) {
     s.f.push_back(d.f[i]);
     if (!d.sigma.empty()) s.sigma.push_back(d.sigma[i]);
     if (!d.weight.empty()) s.weight.push_back(d.weight[i]);
+    if (!d.sigma_sys.empty()) s.sigma_sys.push_back(d.sigma_sys[i]);
   }
   return s;
 }

@@ -28,6 +28,10 @@ struct FitData {
   std::vector<double> f;       // sr⁻¹
   std::vector<double> sigma;   // empty when not given
   std::vector<double> weight;  // empty: all 1
+  // The systematic σ of each value (Sample::sigma_sys): one error common to every sample, a
+  // scale error of the data, which the fit's total standard errors propagate (fitter.h).
+  // Empty when not given.
+  std::vector<double> sigma_sys;
   std::size_t size() const { return f.size(); }
 };
 

@@ -33,6 +33,10 @@ struct Sample {
   double weight = 1;  // 1 when the file has no weight column
   std::string channel;
   std::size_t line = 0;  // where it was in the file, for messages
+  // The systematic standard deviation common to the run (the radiometric scale's: a fully
+  // correlated error of every brdf, docs/pipeline.md), from an extra column `sigma_sys`
+  // (gonio's pipeline writes it), read as a number ≥ 0; 0 without one.
+  double sigma_sys = 0;
 };
 
 struct SampleSet {
@@ -42,6 +46,7 @@ struct SampleSet {
   bool has_sigma = false;
   bool has_weight = false;
   bool has_channel = false;
+  bool has_sigma_sys = false;  // an extra column sigma_sys, also read into Sample::sigma_sys
   // Columns the format does not know, kept in file order with their values per sample.
   std::vector<std::string> extra_columns;
   // [sample][extra column]; empty when there are no extra columns.
