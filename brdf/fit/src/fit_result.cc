@@ -20,6 +20,19 @@ ordered_json fit_result_json(const FitSummary& s) {
   j["params"] = params;
   j["stderr"] = stderrs;
   if (!s.covariance_ok) j["stderr_note"] = s.covariance_message;
+  if (s.covariance_ok && !s.stderrs_total.empty()) {
+    ordered_json sys = ordered_json::object(), total = ordered_json::object();
+    for (std::size_t k = 0; k < s.params.size(); ++k) {
+      sys[s.names[k]] = s.stderrs_systematic[k];
+      total[s.names[k]] = s.stderrs_total[k];
+    }
+    j["stderr_systematic"] = sys;
+    j["stderr_total"] = total;
+    j["uncertainty"] = {
+        {"statistical", s.covariance_message},
+        {"systematic", "the samples' common scale error (sigma_sys), propagated once"},
+        {"scale_sigma_rel", s.scale_sigma_rel}};
+  }
   j["metrics"] = {{"n", s.metrics.n},
                   {"rmse", s.metrics.rmse},
                   {"log_rmse", s.metrics.log_rmse},

@@ -17,6 +17,7 @@
 #include "fitter_parallel.h"
 #include "fitter_residual.h"
 #include "fitter_starts.h"
+#include "fitter_systematic.h"
 #include "gonio/brdf/jet.h"
 #include "gonio/brdf/parameter.h"
 
@@ -227,8 +228,10 @@ FitMetrics metrics_of(const Pass& pass, const std::vector<double>& params) {
 // (a tall-skinny QR, stacking R on each new block and factoring again), and the SVD of R
 // gives J's singular values and right singular vectors. For 10⁶ samples this costs one
 // Jacobian pass instead of a dense SVD of a 10⁶ × P matrix. Empty when rank-deficient or
-// not finite.
-std::vector<double> covariance_in_u(const Pass& pass, const std::vector<double>& u) {
+// not finite. With `g` (one value per sample), the same pass also gives Jᵀg in *jtg.
+std::vector<double> covariance_in_u(const Pass& pass, const std::vector<double>& u,
+                                    const std::vector<double>* g = nullptr,
+                                    std::vector<double>* jtg = nullptr) {
   const FitData& d = pass.d;
   const FitOptions& o = pass.o;
   const int threads = pass.threads;
@@ -237,6 +240,7 @@ std::vector<double> covariance_in_u(const Pass& pass, const std::vector<double>&
   const std::size_t blocks = (d.size() + bs - 1) / bs;
   const std::size_t workers = std::clamp<std::size_t>(static_cast<std::size_t>(threads), 1, blocks);
   std::vector<Eigen::MatrixXd> partial(workers);
+  std::vector<Eigen::VectorXd> partial_jtg(workers, Eigen::VectorXd::Zero(P));
   std::vector<char> finite(workers, 1);
   auto work = [&](std::size_t t) {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -253,6 +257,9 @@ std::vector<double> covariance_in_u(const Pass& pass, const std::vector<double>&
         finite[t] = 0;
         return;
       }
+      if (g)
+        partial_jtg[t] +=
+            jac.topRows(m).transpose() * Eigen::Map<const Eigen::VectorXd>(g->data() + begin, m);
       Eigen::MatrixXd stacked(r.rows() + m, P);
       stacked << r, jac.topRows(m);
       const Eigen::HouseholderQR<Eigen::MatrixXd> qr(stacked);
@@ -263,6 +270,12 @@ std::vector<double> covariance_in_u(const Pass& pass, const std::vector<double>&
   };
   run_workers(workers, work);
   if (std::find(finite.begin(), finite.end(), 0) != finite.end()) return {};
+  if (g && jtg) {
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(P);
+    for (const Eigen::VectorXd& b : partial_jtg)
+      sum += b;
+    jtg->assign(sum.data(), sum.data() + P);
+  }
   Eigen::Index rows = 0;
   for (const auto& r : partial)
     rows += r.rows();
@@ -391,13 +404,15 @@ Result<void> check_fit_data(const Model& model, const FitData& d) {
                       d.size(), P, model.name(), P + 1);
   if (d.wi.size() != d.size() || d.wo.size() != d.size() ||
       (!d.sigma.empty() && d.sigma.size() != d.size()) ||
-      (!d.weight.empty() && d.weight.size() != d.size()))
+      (!d.weight.empty() && d.weight.size() != d.size()) ||
+      (!d.sigma_sys.empty() && d.sigma_sys.size() != d.size()))
     return make_error(ErrorCode::kInvalidArgument, "fit data: columns of different lengths");
   std::vector<std::size_t> bad;
   for (std::size_t i = 0; i < d.size(); ++i) {
     const bool ok = std::isfinite(d.f[i]) && d.f[i] >= 0 && d.wi[i].z >= 0 && d.wo[i].z >= 0 &&
                     (d.sigma.empty() || (std::isfinite(d.sigma[i]) && d.sigma[i] > 0)) &&
-                    (d.weight.empty() || (std::isfinite(d.weight[i]) && d.weight[i] >= 0));
+                    (d.weight.empty() || (std::isfinite(d.weight[i]) && d.weight[i] >= 0)) &&
+                    (d.sigma_sys.empty() || (std::isfinite(d.sigma_sys[i]) && d.sigma_sys[i] >= 0));
     if (!ok) bad.push_back(i);
   }
   if (bad.empty()) return {};
@@ -405,7 +420,8 @@ Result<void> check_fit_data(const Model& model, const FitData& d) {
   for (std::size_t k = 0; k < std::min<std::size_t>(bad.size(), 20); ++k)
     rows += fmt::format("{}{}", k ? ", " : "", bad[k]);
   return make_error(ErrorCode::kInvalidArgument,
-                    "fit data: {} samples with a non-finite or negative value, σ or weight, "
+                    "fit data: {} samples with a non-finite or negative value, σ, systematic σ "
+                    "or weight, "
                     "or a direction below the horizon (rows {}{})",
                     bad.size(), rows, bad.size() > 20 ? ", ..." : "");
 }
@@ -546,6 +562,32 @@ void check_multimodality(const Pass& all, const FitStart& win, FitSummary* out) 
   }
 }
 
+// d(model parameter j)/d(u_j) at u, by a central difference of the transform.
+double parameter_slope(const ParameterSpec& spec, double u) {
+  const double h = 1e-6 * std::max(1.0, std::abs(u));
+  return (from_unconstrained(spec, u + h) - from_unconstrained(spec, u - h)) / (2 * h);
+}
+
+// The systematic and total standard errors (FitSummary::stderrs_systematic), from the
+// covariance `cu` in u and Jᵀg, g = ∂r/∂s for the data's common scale error s: the linearised
+// fit moves by Δu = −(JᵀJ)⁻¹ Jᵀg per unit s.
+void set_systematic_errors(const Pass& all, const std::vector<double>& u,
+                           const std::vector<double>& cu, const std::vector<double>& jtg,
+                           FitSummary* out) {
+  const int P = all.model.num_parameters();
+  const Eigen::Map<const Eigen::MatrixXd> c(cu.data(), P, P);
+  const Eigen::VectorXd du = -(c * Eigen::Map<const Eigen::VectorXd>(jtg.data(), P));
+  out->stderrs_systematic.resize(static_cast<std::size_t>(P));
+  out->stderrs_total.resize(static_cast<std::size_t>(P));
+  for (int j = 0; j < P; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    const double sys = std::abs(parameter_slope(all.model.parameters()[k], u[k]) * du(j));
+    out->stderrs_systematic[k] = sys;
+    out->stderrs_total[k] = std::hypot(out->stderrs[k], sys);
+  }
+  out->scale_sigma_rel = internal::median_relative_scale(all.d);
+}
+
 // The standard errors at out->params (FitOptions::compute_covariance), or why there are none.
 void set_standard_errors(const Pass& all, FitSummary* out) {
   const Model& model = all.model;
@@ -558,7 +600,12 @@ void set_standard_errors(const Pass& all, FitSummary* out) {
   }
   // The covariance in u, then to model parameters through the transforms' derivatives.
   std::vector<double> u = to_u(model, out->params);
-  const std::vector<double> cu = covariance_in_u(all, u);
+  const bool systematic = internal::has_scale_error(all.d);
+  const std::vector<double> slopes =
+      systematic ? internal::scale_slopes(model, out->params, all.d, o, all.threads)
+                 : std::vector<double>{};
+  std::vector<double> jtg;
+  const std::vector<double> cu = covariance_in_u(all, u, systematic ? &slopes : nullptr, &jtg);
   if (cu.empty()) {
     out->covariance_ok = false;
     std::string why;
@@ -574,16 +621,15 @@ void set_standard_errors(const Pass& all, FitSummary* out) {
   const double s2 = with_sigma ? 1.0 : 2 * out->final_cost / std::max(dof, 1.0);
   out->covariance_ok = true;
   for (int j = 0; j < P; ++j) {
-    const ParameterSpec& spec = model.parameters()[static_cast<std::size_t>(j)];
-    const double h = 1e-6 * std::max(1.0, std::abs(u[static_cast<std::size_t>(j)]));
-    const double dp = (from_unconstrained(spec, u[static_cast<std::size_t>(j)] + h) -
-                       from_unconstrained(spec, u[static_cast<std::size_t>(j)] - h)) /
-                      (2 * h);
+    const auto k = static_cast<std::size_t>(j);
+    const double dp = parameter_slope(model.parameters()[k], u[k]);
     const double var = cu[static_cast<std::size_t>(j * P + j)] * s2;
-    out->stderrs[static_cast<std::size_t>(j)] = std::abs(dp) * std::sqrt(std::max(var, 0.0));
+    out->stderrs[k] = std::abs(dp) * std::sqrt(std::max(var, 0.0));
   }
   out->covariance_message =
       with_sigma ? "from the samples' σ" : "scaled by the residual variance (no σ given)";
+  if (systematic && jtg.size() == static_cast<std::size_t>(P))
+    set_systematic_errors(all, u, cu, jtg, out);
 }
 
 }  // namespace

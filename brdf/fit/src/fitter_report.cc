@@ -69,12 +69,19 @@ std::string FitSummary::brief_report() const {
   std::string s = fmt::format("{}: {} after {} iterations, cost {:.6g} → {:.6g}, {:.3f} s\n", model,
                               termination, iterations, initial_cost, final_cost, time_s);
   for (std::size_t j = 0; j < params.size(); ++j) {
-    if (covariance_ok)
+    if (covariance_ok && !stderrs_total.empty())
+      s += fmt::format("  {:<20} {:>14.8g} ± {:.3g} (statistical {:.3g}, systematic {:.3g})\n",
+                       names[j], params[j], stderrs_total[j], stderrs[j], stderrs_systematic[j]);
+    else if (covariance_ok)
       s += fmt::format("  {:<20} {:>14.8g} ± {:.3g}\n", names[j], params[j], stderrs[j]);
     else
       s += fmt::format("  {:<20} {:>14.8g}\n", names[j], params[j]);
   }
   if (!covariance_ok) s += "  (" + covariance_message + ")\n";
+  if (covariance_ok && !stderrs_total.empty())
+    s += fmt::format(
+        "  (± total: statistical {}, and the samples' common scale error, {:.3g} of f_r)\n",
+        covariance_message, scale_sigma_rel);
   s += fmt::format("  n={} rmse={:.4g} log_rmse={:.4g} max_rel_err={:.4g} bic={:.6g}\n", metrics.n,
                    metrics.rmse, metrics.log_rmse, metrics.max_rel_err, metrics.bic);
   if (multimodal) s += "  warning: " + multimodality + "\n";

@@ -90,6 +90,56 @@ TEST_F(FitResult, GonioFitWritesFitResultJsonByteForByte) {
   EXPECT_NEAR(j["params"]["ggx.alpha"].get<double>(), 0.2, 0.01);
 }
 
+// A sample file with sigma and the pipeline's sigma_sys: gonio-fit's result has the
+// systematic and total standard errors after the statistical ones, as fit_result_json gives
+// them, and the total is the quadrature sum.
+TEST_F(FitResult, SamplesWithASystematicSigmaGetTotalStandardErrors) {
+  auto read = brdf::read_sample_file(samples_);
+  ASSERT_TRUE(read);
+  brdf::SampleSet set = *read;
+  set.has_sigma = true;
+  set.extra_columns = {"sigma_sys"};
+  set.extra_values.clear();
+  for (brdf::Sample& x : set.samples) {
+    x.sigma = 0.02 * x.brdf;
+    set.extra_values.push_back({fmt::format("{}", 1e-3 * x.brdf)});
+  }
+  const std::string path = dir_.file("with-sys.csv");
+  ASSERT_TRUE(brdf::write_sample_file(path, set));
+  const CommandResult r = run_command({program_path("gonio-fit"), path, "--model", "lambert+ggx",
+                                       "--threads", "1", "-o", dir_.file("sys.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const ordered_json cli = ordered_json::parse(read_file(dir_.file("sys.json")));
+  auto again = brdf::read_sample_file(path);
+  ASSERT_TRUE(again && again->has_sigma_sys);
+  auto data = brdf::make_fit_data(*again);
+  ASSERT_TRUE(data);
+  auto s = brdf::fit(*brdf::make_model("lambert+ggx"), *data, options_);
+  ASSERT_TRUE(s) << s.error().message;
+  s->time_s = cli.at("time_s").get<double>();
+  ordered_json j = brdf::fit_result_json(*s);
+  j["samples"] = path;
+  EXPECT_EQ(cli.dump(2), j.dump(2));
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j.items())
+    keys.push_back(k);
+  ASSERT_GE(keys.size(), 6u);
+  EXPECT_EQ(std::vector<std::string>(keys.begin(), keys.begin() + 6),
+            (std::vector<std::string>{"model", "params", "stderr", "stderr_systematic",
+                                      "stderr_total", "uncertainty"}));
+  for (const auto& [name, v] : j["params"].items()) {
+    const double stat = j["stderr"][name], sys = j["stderr_systematic"][name];
+    EXPECT_DOUBLE_EQ(j["stderr_total"][name].get<double>(), std::hypot(stat, sys)) << name;
+  }
+  // The scale moves the amplitudes by about its relative σ, not the lobe's width.
+  EXPECT_NEAR(j["stderr_systematic"]["ggx.ks"].get<double>(),
+              1e-3 * j["params"]["ggx.ks"].get<double>(),
+              2e-4 * j["params"]["ggx.ks"].get<double>());
+  EXPECT_LT(j["stderr_systematic"]["ggx.alpha"].get<double>(),
+            0.1 * j["stderr"]["ggx.alpha"].get<double>());
+  EXPECT_NEAR(j["uncertainty"]["scale_sigma_rel"].get<double>(), 1e-3, 1e-9);
+}
+
 TEST_F(FitResult, AutoSelectionTooByteForByte) {
   brdf::SelectionOptions so;
   so.fit = options_;

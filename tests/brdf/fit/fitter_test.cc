@@ -279,6 +279,71 @@ TEST(Fitter, SigmaGivesChiSquareStandardErrors) {
   EXPECT_NEAR(2 * s->final_cost / dof, 1.0, 0.1);
 }
 
+// The systematic standard error is what one standard deviation of the data's common scale
+// error does to the fit: compared with the shift of a second fit of the same data scaled by
+// 1 + u (σ with it), started from the first fit's solution, for losses, a robust loss, a
+// Fresnel model and a model on the Jets. Without sigma_sys there is none.
+TEST(Fitter, TheSystematicStandardErrorIsTheShiftOfARefitUnderTheCommonScale) {
+  struct Case {
+    const char* model;
+    std::vector<double> truth;
+    FitLoss loss;
+    RobustLoss robust;
+  };
+  const Case cases[] = {
+      {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kLog, RobustLoss::kNone},
+      {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kRelative, RobustLoss::kNone},
+      {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kLog, RobustLoss::kHuber},
+      {"lambert+ggx_schlick", {0.2, 0.8, 0.15, 0.04}, FitLoss::kLog, RobustLoss::kNone},
+      {"lambert+ashikhmin_shirley_lobe", {0.2, 0.5, 60}, FitLoss::kCosineL2, RobustLoss::kNone},
+  };
+  constexpr double u = 2e-3;  // the scale's relative σ
+  for (const Case& c : cases) {
+    SCOPED_TRACE(::testing::Message() << c.model << ", loss " << to_string(c.loss) << ", robust "
+                                      << to_string(c.robust));
+    const Model m = model(c.model);
+    ASSERT_EQ(m.num_parameters(), int(c.truth.size()));
+    FitData d = synthetic(m, c.truth, 3000, 0.4, 0.2);
+    std::mt19937_64 rng(21);
+    std::normal_distribution<double> g(0, 1);
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const double sigma = 0.01 * d.f[i] + 1e-4;
+      d.sigma.push_back(sigma);
+      d.f[i] = std::max(0.0, d.f[i] + sigma * g(rng));
+      d.sigma_sys.push_back(u * d.f[i]);
+    }
+    FitOptions o;
+    o.loss = c.loss;
+    o.robust = c.robust;
+    auto s = fit(m, d, o);
+    ASSERT_TRUE(s) << s.error().message;
+    ASSERT_TRUE(s->covariance_ok) << s->covariance_message;
+    ASSERT_EQ(s->stderrs_systematic.size(), c.truth.size());
+    EXPECT_NEAR(s->scale_sigma_rel, u, 1e-12);
+    FitData scaled = d;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      scaled.f[i] *= 1 + u;
+      scaled.sigma[i] *= 1 + u;
+    }
+    FitOptions again = o;
+    again.initial = s->params;
+    auto moved = fit(m, scaled, again);
+    ASSERT_TRUE(moved) << moved.error().message;
+    for (std::size_t j = 0; j < c.truth.size(); ++j) {
+      const double shift = std::abs(moved->params[j] - s->params[j]);
+      EXPECT_NEAR(s->stderrs_systematic[j], shift, 0.02 * shift + 0.01 * s->stderrs[j])
+          << s->names[j] << ": stat " << s->stderrs[j];
+      EXPECT_DOUBLE_EQ(s->stderrs_total[j], std::hypot(s->stderrs[j], s->stderrs_systematic[j]));
+    }
+    EXPECT_THAT(s->brief_report(), HasSubstr("systematic"));
+  }
+  const Model m = model("lambert+ggx");
+  auto plain = fit(m, synthetic(m, {0.3, 0.6, 0.2}, 800, 0.4, 0.2), FitOptions{});
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_TRUE(plain->stderrs_systematic.empty());
+  EXPECT_TRUE(plain->stderrs_total.empty());
+}
+
 TEST(Fitter, RefusesTooFewSamplesAndBadValuesByRow) {
   const Model m = model("lambert+ggx");
   FitData d = synthetic(m, {0.3, 0.6, 0.2}, 3, 0, 0);

@@ -42,7 +42,15 @@
 // ceres::Covariance's DENSE_SVD gives it, from the SVD of the P × P factor R of J = QR,
 // accumulated block by block (J itself is never held); when the Jacobian is rank-deficient
 // (a singular value below 1e-7 of the largest, Ceres's rule) the summary says so, with the
-// model's own account of what is not identifiable, instead of giving numbers.
+// model's own account of what is not identifiable, instead of giving numbers. When the
+// samples carry a systematic σ (FitData::sigma_sys: gonio's pipeline gives the radiometric
+// scale's, common to every sample of a run), the summary also gives each parameter's
+// systematic standard error, the shift of the linearised solution under one standard
+// deviation of that common scale error, Δu = −(JᵀJ)⁻¹ Jᵀ ∂r/∂s (Jᵀ ∂r/∂s from the same
+// Jacobian pass as the covariance, ∂r/∂s by a central difference of the residuals), and the
+// total sqrt(statistical² + systematic²). The samples' statistical σ stays independent
+// per sample; the systematic part enters once, fully correlated, instead of being added to
+// each sample's σ (which would count it as if it averaged out).
 #pragma once
 
 #include <cstdint>
@@ -131,9 +139,18 @@ struct FitSummary {
   std::vector<std::string> names;
   std::vector<double> params;
   // Standard errors, valid when covariance_ok; otherwise covariance_message says why not.
+  // These are the statistical ones, from the samples' σ (or the residuals' spread).
   std::vector<double> stderrs;
   bool covariance_ok = false;
   std::string covariance_message;
+  // When the data carry a systematic σ (FitData::sigma_sys) and covariance_ok: what one
+  // standard deviation of the data's common scale error moves each parameter by (the fit
+  // linearised at the solution, as the covariance is), and the total standard error
+  // sqrt(stderr² + systematic²). Empty otherwise. scale_sigma_rel: the median
+  // sigma_sys / f of the data, the relative scale uncertainty that was propagated.
+  std::vector<double> stderrs_systematic;
+  std::vector<double> stderrs_total;
+  double scale_sigma_rel = 0;
   std::vector<Degeneracy> degeneracies;  // at the solution, from the model
   FitMetrics metrics;
   std::string termination;  // Ceres's, e.g. "CONVERGENCE"
