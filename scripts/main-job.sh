@@ -11,14 +11,17 @@
 #      ground truth, how long each step took, and where the store, the samples and the fit are.
 #
 #   bash scripts/main-job.sh --bin DIR --out DIR [--time-scale S] [--margin-pct P]
-#                            [--first-step N --steps M]
+#                            [--camera-timeout-ms T] [--first-step N --steps M]
 #
 # --bin holds gonio-sim, goniod, gonioctl and gonio-fit; everything the job writes goes to
 # --out (emptied first). The time scale defaults to 20 simulated seconds per second.
+# --camera-timeout-ms replaces the example's frame timeout (1000 ms): a sanitiser build's
+# simulator renders a full frame in more than that.
 # It exits with status 3 when a fitted parameter misses the simulator's truth by more than
-# P % of the truth (default 0.05 %; the job's errors were 0.009 % and less when this margin
-# was set), and with the failing step's status when anything else fails. The sim-label
-# test main_job runs it.
+# P % of the truth (default 0.05 %; the job's errors were 0.015 % and less when this margin
+# was set), and with the failing step's status when anything else fails. It prints each
+# parameter's statistical, systematic and total standard errors (docs/fitting.md) and z, the
+# error in total standard errors. The sim-label test e2e_main_job_sim_test runs it.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,6 +29,7 @@ bin=""
 out=""
 time_scale=20
 margin_pct=0.05
+camera_timeout_ms=""
 step=0
 steps=5
 while [ $# -gt 0 ]; do
@@ -34,6 +38,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --time-scale) time_scale="$2"; shift 2 ;;
     --margin-pct) margin_pct="$2"; shift 2 ;;
+    --camera-timeout-ms) camera_timeout_ms="$2"; shift 2 ;;
     --first-step) step=$(($2 - 1)); shift 2 ;;
     --steps) steps="$2"; shift 2 ;;
     *) echo "main-job.sh: unknown argument '$1' (see the comment at the top)" >&2; exit 64 ;;
@@ -103,7 +108,8 @@ squares_y = 12
 square_m = 0.005
 plate_m = 0.1
 EOF
-} | sed 's/^warmup_s = 30.0/warmup_s = 1.0/' > "$out/sim.toml"
+} | sed -e 's/^warmup_s = 30.0/warmup_s = 1.0/' \
+        -e "s/^timeout_ms = 1000\$/timeout_ms = ${camera_timeout_ms:-1000}/" > "$out/sim.toml"
 "$bin/gonio-sim" --config "$out/sim.toml" --state-dir "$out/sim" \
   --time-scale "$time_scale" > "$out/sim.log" 2>&1 &
 sim_pid=$!
@@ -219,19 +225,31 @@ rows = sum(1 for line in open(sys.argv[2]) if line.strip() and not line.startswi
 truth = {"lambert.rho": float(sys.argv[3]), "ggx.ks": float(sys.argv[4]),
          "ggx.alpha": float(sys.argv[5])}
 print(f"   {rows} samples; model {fit['model']}, termination {fit.get('termination', '?')}")
-print(f"   {'parameter':<14}{'fitted':>12}{'± stderr':>12}{'truth':>10}{'error':>9}")
+# The standard errors: statistical (the samples' noise), systematic (the radiometric scale's
+# error, common to every sample) and their total; z = error / total.
+print(f"   {'parameter':<14}{'fitted':>12}{'truth':>8}{'error':>9}{'± stat':>10}{'± sys':>10}"
+      f"{'± total':>10}{'z':>7}")
 for name, value in fit["params"].items():
-    err = fit.get("stderr", {}).get(name)
     t = truth.get(name)
-    e = "" if t is None else f"{100 * (value - t) / t:+.2f} %"
-    es = "" if err is None else f"{err:.2g}"
+    cells = [fit.get(k, {}).get(name) for k in ("stderr", "stderr_systematic", "stderr_total")]
+    e = "" if t is None else f"{100 * (value - t) / t:+.3f} %"
     ts = "" if t is None else f"{t:g}"
-    print(f"   {name:<14}{value:>12.5g}{es:>12}{ts:>10}{e:>9}")
+    es = "".join(f"{'' if c is None else format(c, '.2g'):>10}" for c in cells)
+    z = "" if t is None or not cells[2] else f"{(value - t) / cells[2]:+.1f}"
+    print(f"   {name:<14}{value:>12.6g}{ts:>8}{e:>9}{es}{z:>7}")
 m = fit.get("metrics", {})
 print(f"   rmse {m.get('rmse', float('nan')):.3g} sr⁻¹, log rmse {m.get('log_rmse', float('nan')):.3g}")
 missed = [f"{name} {100 * (fit['params'].get(name, float('nan')) - t) / t:+.3f} %"
           for name, t in truth.items()
           if not abs(100 * (fit["params"].get(name, float("nan")) - t) / t) <= margin]
+total = fit.get("stderr_total", {})
+uncovered = [f"{name} z = {(fit['params'][name] - t) / total[name]:+.1f}"
+             for name, t in truth.items()
+             if total.get(name) and not abs(fit["params"][name] - t) <= 4 * total[name]]
+# Beyond 4 total standard errors is said, not failed: the daemon's white reference does not
+# yet count the flat field's and the lamp drift's share of C's error (issue 15's note).
+if uncovered:
+    print(f"   note: the truth lies beyond 4 total standard errors: {', '.join(uncovered)}")
 if missed:
     print(f"   the fit misses the truth by more than {margin:g} %: {', '.join(missed)}")
     sys.exit(3)

@@ -34,3 +34,7 @@ gonio_add_test(calibration_gantry_calibration_test SOURCES gantry_calibration_te
                LABEL unit DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_mirror_scan_test SOURCES mirror_scan_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
+# The fit's total standard errors against the truth over fifty simulated measurements, each
+# with its own instrument, white reference and noise (the sim label's budget).
+gonio_add_test(calibration_uncertainty_coverage_test SOURCES uncertainty_coverage_test.cc
+               LABEL sim DEPS gonio::calibration gonio::sim gonio::fit)
