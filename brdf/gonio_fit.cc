@@ -10,12 +10,13 @@
 //             [--plot DIR]
 //
 // The result JSON holds model, params, stderr (null where the fit cannot give one, with the
-// reason in stderr_note), metrics (n, rmse, log_rmse, max_rel_err, bic), time_s and the
-// solver's termination; with --model auto also the candidates and the reasons for the
-// choice (brdf/fit_result.h writes it, the same writer as goniod's export?format=fit).
-// Without -o it is printed. The report goes to stderr. --eval prints the sample
-// file with the brdf column filled by the model. Exit 0 on success; 1 with one line on
-// stderr saying why otherwise (2 for a malformed command line).
+// reason in stderr_note), for samples with sigma_sys also stderr_systematic and stderr_total
+// (docs/fitting.md, "Total uncertainty"), metrics (n, rmse, log_rmse, max_rel_err, bic), time_s and
+// the solver's termination; with --model auto also the candidates and the reasons for the choice
+// (brdf/fit_result.h writes it, the same writer as goniod's export?format=fit). Without -o it is
+// printed. The report goes to stderr. --eval prints the sample file with the brdf column filled by
+// the model. Exit 0 on success; 1 with one line on stderr saying why otherwise (2 for a malformed
+// command line).
 //
 // --store reads the samples of a run from goniod's store (store/store.h, read-only, so it
 // may run beside the daemon; it sees the targets committed so far). Samples whose flags have

@@ -13,8 +13,9 @@
 #   bash scripts/main-job.sh --bin DIR --out DIR [--time-scale S] [--margin-pct P]
 #                            [--camera-timeout-ms T] [--first-step N --steps M]
 #
-# --bin holds gonio-sim, goniod, gonioctl and gonio-fit; everything the job writes goes to
-# --out (emptied first). The time scale defaults to 20 simulated seconds per second.
+# --bin holds gonio-sim, goniod and gonioctl; everything the job writes goes to --out,
+# emptied first (a folder that is not empty is emptied only if an earlier run of this script
+# made it: it holds the file .gonio-main-job). The time scale defaults to 20 simulated seconds per second.
 # --camera-timeout-ms replaces the example's frame timeout (1000 ms): a sanitiser build's
 # simulator renders a full frame in more than that.
 # It exits with status 3 when a fitted parameter misses the simulator's truth by more than
@@ -58,8 +59,14 @@ truth_alpha=0.2
 logs="$out/logs"
 say() { step=$((step + 1)); echo "[$step/$steps] $*"; }
 
+if { [ -e "$out" ] && [ ! -d "$out" ]; } ||
+   { [ -d "$out" ] && [ -n "$(ls -A "$out")" ] && [ ! -f "$out/.gonio-main-job" ]; }; then
+  echo "main-job.sh: --out $out is not empty and was not made by this script; give another folder" >&2
+  exit 64
+fi
 rm -rf "$out"
 mkdir -p "$out/sim" "$out/goniod" "$logs"
+touch "$out/.gonio-main-job"
 sim_pid=""
 daemon_pid=""
 cleanup() {
@@ -151,7 +158,18 @@ PY
 
 # status --json's field: state, waiting.id, waiting.what, calibration.
 status_field() {
-  ctl status --json | python3 -c '
+  local json=""
+  for _ in 1 2 3 4 5; do
+    json="$(ctl status --json 2> "$logs/status.err")" && break
+    json=""
+    sleep 0.2
+  done
+  if [ -z "$json" ]; then
+    { echo "gonioctl status failed five times: $(cat "$logs/status.err")"
+      tail -n 20 "$out/goniod.log"; } >&2
+    exit 1
+  fi
+  printf '%s' "$json" | python3 -c '
 import json, sys
 s = json.load(sys.stdin)
 keys = sys.argv[1].split(".")
@@ -170,7 +188,13 @@ t_cal="$(now)"
 ctl calibrate
 answered=""
 mounts=""
+deadline=$((SECONDS + 900))
 while :; do
+  if [ "$SECONDS" -gt "$deadline" ]; then
+    echo "the calibration did not end within 900 s:"
+    tail -n 20 "$out/goniod.log"
+    exit 1
+  fi
   state="$(status_field state)"
   id="$(status_field waiting.id)"
   if [ -n "$id" ] && [ "$id" != "$answered" ]; then

@@ -100,8 +100,9 @@ struct PatchTruth {
   double truth = 0;
 };
 
-// The complete, unflagged patches of one target with the simulator's f_r averaged over their
-// pixels.
+// The complete, unflagged patches of one target with the simulator's f_r at each patch's
+// image position (the pipeline's value after its curvature correction, patch_curvature.h;
+// the simulator's pixel centres are at half-integers, the pipeline's at integers).
 std::vector<PatchTruth> measure(Chain& chain, const CalibrationRig& rig, Pipeline& pipeline,
                                 const Joints& joints, std::string* reason = nullptr) {
   auto mask = pipeline.sample_mask(to_roi(kSampleRoi), joints);
@@ -114,15 +115,7 @@ std::vector<PatchTruth> measure(Chain& chain, const CalibrationRig& rig, Pipelin
   std::vector<PatchTruth> out;
   for (const PatchSample& p : *patches) {
     if (p.flags != 0 || p.pixels != bin * bin) continue;
-    double t = 0;
-    for (int dy = 0; dy < bin; ++dy) {
-      for (int dx = 0; dx < bin; ++dx) {
-        const double u = kSampleRoi.offset_x + p.bin_col * bin + dx + 0.5;
-        const double v = kSampleRoi.offset_y + p.bin_row * bin + dy + 0.5;
-        t += rig.scene().trace(pose, {}, u, v).brdf;
-      }
-    }
-    out.push_back({p, t / (bin * bin)});
+    out.push_back({p, rig.scene().trace(pose, {}, p.u_px + 0.5, p.v_px + 0.5).brdf});
   }
   return out;
 }
@@ -205,7 +198,7 @@ TEST(Accuracy, ThreePercentLampDriftIsNormalisedAway) {
   EXPECT_GT(c.worst, 0.01);
 }
 
-TEST(Accuracy, GlossyWithinTwoPercentOfTheBinTruthAndStatedSigmasHonest) {
+TEST(Accuracy, GlossyWithinTwoPercentOfTheTruthAndStatedSigmasHonest) {
   Chain chain;
   const PipelineCalibration cal = chain.calibrate();
   auto pipeline = Pipeline::create(cal);

@@ -75,12 +75,17 @@ RunResult one_run(int run) {
   const InstrumentGeometry geometry{to_intrinsics(scene.optics), truth};
   const PipelineCalibration cal = measured_calibration(scene, sensor, geometry, seed * 100);
 
-  brdf::Model model = *brdf::make_model("lambert+ggx");
+  RunResult r;
+  auto made = brdf::make_model("lambert+ggx");
+  EXPECT_TRUE(made);
+  if (!made) return r;
+  const brdf::Model& model = *made;
   std::vector<double> params = model.default_parameters();
   for (int k = 0; k < 3; ++k)
     params[std::size_t(*model.find_parameter(kNames[k]))] = kTruth[k];
   auto material = sim::Material::analytic(model, params);
   EXPECT_TRUE(material) << material.error().message;
+  if (!material) return r;
   CalibrationRig rig(scene, *material, sensor);
   brdf::SampleSet set = brdf::measured_sample_set("coverage");
   std::uint64_t frame = seed * 100 + 1;
@@ -93,11 +98,11 @@ RunResult one_run(int run) {
     for (const PatchSample& p : *patches)
       if ((p.flags & kPatchRejectMask) == 0 && p.pixels > 0) brdf::append_measured(set, p);
   }
-  RunResult r;
   r.samples = set.size();
   r.rel_sigma_c = cal.instrument_constant_sigma / cal.instrument_constant;
   auto data = brdf::make_fit_data(set);
   EXPECT_TRUE(data) << data.error().message;
+  if (!data) return r;
   brdf::FitOptions o;
   o.threads = 1;
   auto fit = brdf::fit(model, *data, o);

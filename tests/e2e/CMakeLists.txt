@@ -15,7 +15,8 @@ gonio_e2e_test(e2e_goniod_kill_sim_test goniod_kill_sim_test.cc)
 # glossy sample, the calibration through goniod's operator waits, the adaptive sweep and the
 # fit, which must land within the script's margin of the simulator's truth. The frame
 # timeout of the other sim tests (tests/support/sim_config.h): the sanitiser build's simulator
-# renders a full frame in more than the example's second.
+# renders a full frame in more than the example's second. A script test cannot depend on
+# targets: it runs the programs of the default build (scripts/test.sh builds everything).
 add_test(NAME e2e_main_job_sim_test
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/main-job.sh --bin ${CMAKE_BINARY_DIR}/bin
                  --out ${CMAKE_CURRENT_BINARY_DIR}/main-job --camera-timeout-ms 60000)

@@ -2,8 +2,10 @@
 // (docs/api.md, `export?format=fit`): one writer for both, so the two never drift.
 //
 //   {"model", "params": {name: value}, "stderr": {name: σ | null}, ["stderr_note"],
-//    "metrics": {"n", "rmse", "log_rmse", "max_rel_err", "bic"}, "time_s", "termination",
-//    "iterations", "final_cost", "loss": {"kind", "epsilon", "robust", "robust_scale"},
+//    ["stderr_systematic": {name: σ}, "stderr_total": {name: σ}, "uncertainty":
+//    {"statistical", "systematic", "scale_sigma_rel"}] (samples with sigma_sys), "metrics": {"n",
+//    "rmse", "log_rmse", "max_rel_err", "bic"}, "time_s", "termination", "iterations",
+//    "final_cost", "loss": {"kind", "epsilon", "robust", "robust_scale"},
 //    ["multimodality"], ["notes"], ["selection": {"chosen", "criterion", "runner_up",
 //    "bic_choice", "screened_on", "cross_validated_on", "folds", "fits", "time_s", "reason",
 //    "outliers": {"robust", "detected", "reason", "bulk_scale", "tail_fraction",
