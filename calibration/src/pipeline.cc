@@ -22,11 +22,36 @@ constexpr std::pair<std::uint16_t, const char*> kFlagNames[] = {
     {kPatchNoSignal, "no_signal"},   {kPatchRelative, "relative"},
     {kPatchNegative, "negative"},    {kPatchUncorrected, "uncorrected"}};
 
+// Sums of a set of pixels' image positions, for their mean and covariance.
+struct PositionSum {
+  int n = 0;
+  double u = 0, v = 0, uu = 0, uv = 0, vv = 0;
+
+  void add(double u_px, double v_px) {
+    ++n;
+    u += u_px;
+    v += v_px;
+    uu += u_px * u_px;
+    uv += u_px * v_px;
+    vv += v_px * v_px;
+  }
+  PatchMoments moments() const {
+    PatchMoments m;
+    if (n == 0) return m;
+    m.u = u / n;
+    m.v = v / n;
+    m.suu = std::max(0.0, uu / n - m.u * m.u);
+    m.suv = uv / n - m.u * m.v;
+    m.svv = std::max(0.0, vv / n - m.v * m.v);
+    return m;
+  }
+};
+
 // Sums of a set of pixels' geometry, for their mean directions and positions.
 struct GeometrySum {
   int n = 0;
   double wi[3] = {0, 0, 0}, wo[3] = {0, 0, 0};
-  double px = 0, py = 0, u = 0, v = 0, uu = 0, uv = 0, vv = 0;
+  double px = 0, py = 0, u = 0, v = 0;
 
   void add(const PixelRows& rows, std::size_t k, double u_px, double v_px) {
     ++n;
@@ -40,9 +65,6 @@ struct GeometrySum {
     py += rows.point_y[k];
     u += u_px;
     v += v_px;
-    uu += u_px * u_px;
-    uv += u_px * v_px;
-    vv += v_px * v_px;
   }
   // Mean directions (unnormalised: their sums), the point in mm and the image position.
   void into(PatchSample& s, Vec3d& sum_wi, Vec3d& sum_wo) const {
@@ -53,23 +75,12 @@ struct GeometrySum {
     s.u_px = u / n;
     s.v_px = v / n;
   }
-  // The pixel positions' mean and covariance.
-  PatchMoments moments() const {
-    PatchMoments m;
-    if (n == 0) return m;
-    m.u = u / n;
-    m.v = v / n;
-    m.suu = std::max(0.0, uu / n - m.u * m.u);
-    m.suv = uv / n - m.u * m.v;
-    m.svv = std::max(0.0, vv / n - m.v * m.v);
-    return m;
-  }
 };
 
 // Sums over one bin's pixels.
 struct Accumulator {
   double sum_f = 0, sum_var = 0;
-  GeometrySum used;       // the pixels averaged
+  PositionSum used;       // the pixels averaged (their directions: the ray through their mean)
   GeometrySum on_sample;  // those that meet the sample (directions for a patch with none used)
   std::uint16_t flags = 0;
 };
@@ -138,7 +149,7 @@ void accumulate_pixel(const PixelRules& p, const PixelRows& rows, std::size_t k,
   const double f_px = rate * inv_g;
   a.sum_f += f_px;
   a.sum_var += var * inv_g * inv_g + p.prnu2 * f_px * f_px;
-  a.used.add(rows, k, u_px, v_px);
+  a.used.add(u_px, v_px);
 }
 
 // One row of bins: the image's rows row0 … row0 + rows_here − 1, whose geometry is in
@@ -181,16 +192,21 @@ bool ray_geometry(const PoseGeometry& pose, PatchSample& s, Vec3d& wi, Vec3d& wo
 
 // The patch's directions (unnormalised) and position: those of the ray through the used
 // pixels' mean position (where the curvature-corrected value belongs), else the means of
-// those on the sample, else the bin's centre ray.
+// the pixels on the sample (the used ones among them), else the bin's centre ray.
 void patch_geometry(const Accumulator& a, const BinPlace& place, const PoseGeometry& pose,
                     PatchSample& s, Vec3d& wi, Vec3d& wo) {
   if (a.used.n > 0) {
-    a.used.into(s, wi, wo);
-    ray_geometry(pose, s, wi, wo);  // else the means stay
-    return;
+    s.u_px = a.used.u / a.used.n;
+    s.v_px = a.used.v / a.used.n;
+    if (ray_geometry(pose, s, wi, wo)) return;
   }
   if (a.on_sample.n > 0) {
+    const double u = s.u_px, v = s.v_px;
     a.on_sample.into(s, wi, wo);
+    if (a.used.n > 0) {
+      s.u_px = u;
+      s.v_px = v;
+    }
     return;
   }
   s.u_px = place.centre_u;
@@ -202,10 +218,10 @@ void patch_geometry(const Accumulator& a, const BinPlace& place, const PoseGeome
   }
 }
 
-// The patch of one bin: the plain mean of its pixels' f_r, σ = sqrt(Σ var)/n, the
-// systematic part from σ_C, its flags and directions.
+// The patch of one bin: the plain mean of its pixels' f_r, σ = sqrt(Σ var)/n, its flags and
+// directions (process() corrects the value for curvature, then sets sigma_sys and negative).
 PatchSample patch_of(const Accumulator& a, const BinPlace& place, const PoseGeometry& pose,
-                     const PixelRules& p, int min_pixels, bool relative) {
+                     int min_pixels, bool relative) {
   PatchSample s;
   s.bin_col = place.col;
   s.bin_row = place.row;
@@ -220,8 +236,6 @@ PatchSample patch_of(const Accumulator& a, const BinPlace& place, const PoseGeom
   }
   Vec3d wi{}, wo{};
   patch_geometry(a, place, pose, s, wi, wo);
-  s.sigma_sys = std::abs(s.brdf) * p.rel_sigma_c;
-  if (a.used.n > 0 && s.brdf < 0) s.flags |= kPatchNegative;
   const kinematics::Direction in = kinematics::to_direction(wi);
   const kinematics::Direction outd = kinematics::to_direction(wo);
   s.theta_i_deg = in.theta_deg;
@@ -369,17 +383,14 @@ Result<std::vector<PatchSample>> Pipeline::process(const LinearImage& image, con
                            image.roi.x + bx * bin + 0.5 * (std::min(bin, width - bx * bin) - 1),
                            image.roi.y + row0 + 0.5 * (rows_here - 1)};
       grid.index[std::size_t(by) * std::size_t(bins_x) + std::size_t(bx)] = int(out.size());
-      out.push_back(patch_of(a, place, pose, rules, options_.min_pixels, calibration_.relative));
+      out.push_back(patch_of(a, place, pose, options_.min_pixels, calibration_.relative));
       moments.push_back(a.used.moments());
     }
   }
   correct_curvature(out, moments, grid, bin, options_.min_pixels);
   for (PatchSample& s : out) {
     s.sigma_sys = std::abs(s.brdf) * rules.rel_sigma_c;
-    if (s.pixels > 0 && s.brdf < 0)
-      s.flags |= kPatchNegative;
-    else
-      s.flags &= std::uint16_t(~kPatchNegative);
+    if (s.pixels > 0 && s.brdf < 0) s.flags |= kPatchNegative;
   }
   return out;
 }

@@ -11,8 +11,9 @@
 //     (5 Gb/s signalling with 8b/10b coding is 500 MB/s; protocol overhead takes the rest),
 //     200 Mpx/s of 16-bit pixels, and the sweep's own rate: the bracket's pixels over its
 //     exposure time plus the 0.2 s settle of docs/reference.md §1.5 (the motion not counted);
-//   - the error of the patches against the simulator's f_r averaged over each bin (worst and
-//     rms relative error, z-score spread), so that the speed is never quoted without it.
+//   - the error of the patches against the simulator's f_r at each patch's position (the
+//     pipeline corrects a patch's mean for the curvature of f_r over it; worst and rms
+//     relative error, z-score spread), so that the speed is never quoted without it.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -168,19 +169,15 @@ int main(int argc, char** argv) {
       std::memcpy(copy.data() + k * pixels, bracket[k].frame.pixels.data(), pixels * 2);
   });
 
-  // The samples' error against the truth averaged over each complete, unflagged bin.
+  // The samples' error against the truth at each complete, unflagged patch's position.
   const sim::ScenePose sp = scene->pose(pose);
   double worst = 0, sum2 = 0, sz = 0, sz2 = 0, peak = 0;
   std::vector<std::pair<const calibration::PatchSample*, double>> truth;
   for (const auto& p : patches) {
     if (p.flags != 0 || p.pixels != 256) continue;
-    double t = 0;
-    for (int dy = 0; dy < 16; ++dy) {
-      for (int dx = 0; dx < 16; ++dx)
-        t += scene->trace(sp, {}, p.bin_col * 16 + dx + 0.5, p.bin_row * 16 + dy + 0.5).brdf;
-    }
-    truth.emplace_back(&p, t / 256);
-    peak = std::max(peak, t / 256);
+    const double t = scene->trace(sp, {}, p.u_px + 0.5, p.v_px + 0.5).brdf;
+    truth.emplace_back(&p, t);
+    peak = std::max(peak, t);
   }
   std::size_t n = 0;
   for (const auto& [p, t] : truth) {
