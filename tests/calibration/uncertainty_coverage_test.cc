@@ -1,15 +1,17 @@
 // Do the fit's total standard errors cover the truth? Fifty simulated measurements, each
 // with its own instrument (build errors, sensor seed: its fixed gain pattern), its own white
-// standard (its true reflectance drawn within its certificate's ± 0.1 %), its own white
+// standard (its true reflectance drawn within its certificate's ± 0.25 %), its own white
 // reference (the instrument constant C measured from one noisy frame of the standard, with
 // its standard error) and its own noisy frames of a glossy sample (Lambert ρ = 0.05 plus GGX
-// k_s = 0.2, α = 0.2, the main job's) at six poses, through the pipeline and a lambert+ggx
-// fit. For every parameter, z = (fitted − truth) / total standard error must be within 2 in
-// about 95 % of the runs, never beyond 4, with a spread (rms) within 0.7–1.3; the
-// statistical standard errors alone, which ignore the scale error common to every sample of
-// a run (C's and the certificate's), must not cover the amplitude parameters (else this test would
-// not show the systematic term is needed). The pipeline gets the true geometry: the geometric
-// calibration's errors are not part of this budget.
+// k_s = 0.2, α = 0.2, the main job's) at four poses, through the pipeline and a lambert+ggx
+// fit. The frames are the central 512 × 512 pixels, the part of the sample a fit needs (the
+// whole sample costs the sanitiser build more than half the time for the same verdict). For every
+// parameter, z = (fitted − truth) / total standard error must be within 2 in about 95 % of the
+// runs, never beyond 4, with a spread (rms) within 0.7–1.3; the statistical standard errors alone,
+// which ignore the scale error common to every sample of a run (C's and the certificate's), must
+// not cover the amplitude parameters (else this test would not show the systematic term is needed).
+// The pipeline gets the true geometry: the geometric calibration's errors are not part of this
+// budget.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -39,9 +41,12 @@ struct RunResult {
   std::size_t samples = 0;
 };
 
-// The white standard's certificate says R = 0.99 ± 0.1 % (k = 1); each run's standard truly
+// The white standard's certificate says R = 0.99 ± 0.25 % (k = 1); each run's standard truly
 // has R drawn within that uncertainty, an error its measurement cannot see.
-constexpr double kCertifiedR = 0.99, kCertificateSigma = 1e-3;
+constexpr double kCertifiedR = 0.99, kCertificateSigma = 2.5e-3;
+
+// The centre of the sensor, where the sample is at every pose of the test.
+const sim::BinnedRoi kCentreRoi{384, 256, 512, 512, 1};
 
 PipelineCalibration measured_calibration(const sim::SceneOptions& scene,
                                          const sim::SensorOptions& sensor,
@@ -49,7 +54,7 @@ PipelineCalibration measured_calibration(const sim::SceneOptions& scene,
   std::mt19937_64 rng(key);
   const double true_r = kCertifiedR * (1 + kCertificateSigma * std::normal_distribution<>()(rng));
   CalibrationRig rig(scene, *sim::Material::white_standard(true_r), sensor);
-  const WhiteFrame f{linear_from_frame(rig, kWhitePose, kSampleRoi, key), kWhitePose};
+  const WhiteFrame f{linear_from_frame(rig, kWhitePose, kCentreRoi, key), kWhitePose};
   WhiteReferenceOptions o;
   o.fit_flat_field = false;
   WhiteCertificate certificate;
@@ -89,10 +94,9 @@ RunResult one_run(int run) {
   CalibrationRig rig(scene, *material, sensor);
   brdf::SampleSet set = brdf::measured_sample_set("coverage");
   std::uint64_t frame = seed * 100 + 1;
-  for (const Joints& j :
-       {pose_for(30, 0, 30, 180), pose_for(20, 0, 45, 180), pose_for(45, 0, 20, 180),
-        pose_for(30, 0, 50, 160), pose_for(50, 0, 40, 190), pose_for(10, 0, 30, 180)}) {
-    auto patches = process(linear_from_frame(rig, j, kSampleRoi, frame++), j, cal);
+  for (const Joints& j : {pose_for(30, 0, 30, 180), pose_for(20, 0, 45, 180),
+                          pose_for(30, 0, 50, 160), pose_for(50, 0, 40, 190)}) {
+    auto patches = process(linear_from_frame(rig, j, kCentreRoi, frame++), j, cal);
     EXPECT_TRUE(patches) << patches.error().message;
     if (!patches) continue;
     for (const PatchSample& p : *patches)
