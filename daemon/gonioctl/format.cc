@@ -310,13 +310,25 @@ std::string fit_text(const json& f) {
   std::string out = fmt::format("model {}\n", text(f, "model"));
   const json& params = member(f, "params");
   const json& stderr_ = member(f, "stderr");
+  const json& systematic = member(f, "stderr_systematic");
+  const json& total = member(f, "stderr_total");
   if (params.is_object()) {
+    // With a systematic term: the total, then its statistical and systematic parts.
     std::vector<std::vector<std::string>> rows;
     for (auto it = params.begin(); it != params.end(); ++it) {
       const json& e = member(stderr_, it.key());
+      const json& sys = member(systematic, it.key());
+      const json& all = member(total, it.key());
+      std::string error;
+      if (e.is_number() && sys.is_number() && all.is_number()) {
+        error = fmt::format("± {:.2g} (statistical {:.2g}, systematic {:.2g})", all.get<double>(),
+                            e.get<double>(), sys.get<double>());
+      } else if (e.is_number()) {
+        error = fmt::format("± {:.2g}", e.get<double>());
+      }
       rows.push_back({"  " + it.key(),
                       it->is_number() ? fmt::format("{:.6g}", it->get<double>()) : it->dump(),
-                      e.is_number() ? fmt::format("± {:.2g}", e.get<double>()) : ""});
+                      error});
     }
     out += table(rows);
   }

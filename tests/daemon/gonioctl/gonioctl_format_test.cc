@@ -164,6 +164,13 @@ TEST(GonioctlFormat, SubmitAndFitTexts) {
             "n 100, rmse 0.01, log_rmse 0.02, max_rel_err 0.1, bic -300\n"
             "time 0.5 s\n"
             "termination CONVERGENCE\n");
+  // With the samples' systematic σ: the total, then both parts.
+  const json with_sys = json::parse(R"({"model": "lambert", "params": {"lambert.rho": 0.05},
+    "stderr": {"lambert.rho": 4e-05}, "stderr_systematic": {"lambert.rho": 0.0001},
+    "stderr_total": {"lambert.rho": 0.000108}})");
+  EXPECT_EQ(fit_text(with_sys),
+            "model lambert\n"
+            "  lambert.rho  0.05  ± 0.00011 (statistical 4e-05, systematic 0.0001)\n");
 }
 
 TEST(GonioctlFormat, OddJsonNeverThrows) {
