@@ -636,23 +636,30 @@ void set_standard_errors(const Pass& all, FitSummary* out) {
 
 namespace internal {
 
+SampleTerms sample_term(double f, double sigma, double cos_i, double weight, bool use_sigma,
+                        const FitOptions& o) {
+  SampleTerms t;
+  t.f = f;
+  t.log_f = std::log(o.epsilon + f);
+  t.cos_i = cos_i;
+  t.scale = std::sqrt(weight);
+  if (use_sigma) {
+    double s = sigma;
+    if (o.loss == FitLoss::kLog) s /= (o.epsilon + f);
+    if (o.loss == FitLoss::kRelative) s /= (o.epsilon + f);
+    t.scale /= s;  // kCosineL2 also divides by cos θ_i in the residual's factor
+    if (o.loss == FitLoss::kCosineL2) t.scale /= std::max(t.cos_i, 1e-6);
+  }
+  return t;
+}
+
 SampleTermsVector sample_terms(const FitData& d, const FitOptions& o, int threads) {
   SampleTermsVector terms(d.size());
   const bool sigma = o.use_sigma && !d.sigma.empty();
   parallel_chunks(d.size(), 1 << 14, threads, [&](std::size_t, std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
-      SampleTerms& t = terms[i];
-      t.f = d.f[i];
-      t.log_f = std::log(o.epsilon + d.f[i]);
-      t.cos_i = d.wi[i].z;
-      t.scale = d.weight.empty() ? 1.0 : std::sqrt(d.weight[i]);
-      if (sigma) {
-        double s = d.sigma[i];
-        if (o.loss == FitLoss::kLog) s /= (o.epsilon + d.f[i]);
-        if (o.loss == FitLoss::kRelative) s /= (o.epsilon + d.f[i]);
-        t.scale /= s;  // kCosineL2 also divides by cos θ_i in the residual's factor
-        if (o.loss == FitLoss::kCosineL2) t.scale /= std::max(t.cos_i, 1e-6);
-      }
+      terms[i] = sample_term(d.f[i], sigma ? d.sigma[i] : 0, d.wi[i].z,
+                             d.weight.empty() ? 1.0 : d.weight[i], sigma, o);
     }
   });
   return terms;

@@ -103,7 +103,11 @@ inline double residual_and_slope(double m, const SampleTerms& s, const FitOption
   return rr.a;
 }
 
-// Per-sample scale: sqrt(weight), divided by σ in the loss's space when σ is used.
+// One sample's terms from its value, σ, cos θ_i and weight: its scale is sqrt(weight),
+// divided by σ in the loss's space when use_sigma.
+SampleTerms sample_term(double f, double sigma, double cos_i, double weight, bool use_sigma,
+                        const FitOptions& o);
+// Every sample's terms, σ used when o.use_sigma and the data have it.
 SampleTermsVector sample_terms(const FitData& d, const FitOptions& o, int threads);
 
 }  // namespace gonio::brdf::internal

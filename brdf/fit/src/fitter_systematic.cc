@@ -25,33 +25,26 @@ double median_relative_scale(const FitData& d) {
 
 std::vector<double> scale_slopes(const Model& model, const std::vector<double>& params,
                                  const FitData& d, const FitOptions& o, int threads) {
-  const std::size_t n = d.size();
-  std::vector<double> m(n);
-  parallel_chunks(n, 1 << 12, threads, [&](std::size_t, std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i)
-      m[i] = model.eval(params.data(), d.wi[i], d.wo[i]);
-  });
-  // The values moved by ±h·sigma_sys, their σ in proportion (the scale error scales both).
+  // Each value moved by ±h·sigma_sys, its σ in proportion (the scale error scales both).
   constexpr double h = 1e-3;
-  FitData moved = d;
-  std::vector<double> r[2];
-  for (int side = 0; side < 2; ++side) {
-    const double step = side == 0 ? h : -h;
-    for (std::size_t i = 0; i < n; ++i) {
-      moved.f[i] = d.f[i] + step * d.sigma_sys[i];
-      if (!d.sigma.empty() && d.f[i] > 0)
-        moved.sigma[i] = d.sigma[i] * (1 + step * d.sigma_sys[i] / d.f[i]);
+  const bool use_sigma = o.use_sigma && !d.sigma.empty();
+  std::vector<double> g(d.size());
+  parallel_chunks(d.size(), 1 << 12, threads, [&](std::size_t, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double m = model.eval(params.data(), d.wi[i], d.wo[i]);
+      const double weight = d.weight.empty() ? 1.0 : d.weight[i];
+      double r[2];
+      for (int side = 0; side < 2; ++side) {
+        const double step = side == 0 ? h : -h;
+        const double f = d.f[i] + step * d.sigma_sys[i];
+        double sigma = 0;
+        if (!d.sigma.empty())
+          sigma = d.f[i] > 0 ? d.sigma[i] * (1 + step * d.sigma_sys[i] / d.f[i]) : d.sigma[i];
+        r[side] = residual(m, sample_term(f, sigma, d.wi[i].z, weight, use_sigma, o), o);
+      }
+      g[i] = (r[0] - r[1]) / (2 * h);
     }
-    const SampleTermsVector terms = sample_terms(moved, o, threads);
-    r[side].resize(n);
-    parallel_chunks(n, 1 << 12, threads, [&](std::size_t, std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i)
-        r[side][i] = residual(m[i], terms[i], o);
-    });
-  }
-  std::vector<double> g(n);
-  for (std::size_t i = 0; i < n; ++i)
-    g[i] = (r[0][i] - r[1][i]) / (2 * h);
+  });
   return g;
 }
 

@@ -282,13 +282,16 @@ TEST(Fitter, SigmaGivesChiSquareStandardErrors) {
 // The systematic standard error is what one standard deviation of the data's common scale
 // error does to the fit: compared with the shift of a second fit of the same data scaled by
 // 1 + u (σ with it), started from the first fit's solution, for losses, a robust loss, a
-// Fresnel model and a model on the Jets. Without sigma_sys there is none.
+// Fresnel model, a model on the Jets, σ not used and per-sample weights. Without sigma_sys
+// there is none.
 TEST(Fitter, TheSystematicStandardErrorIsTheShiftOfARefitUnderTheCommonScale) {
   struct Case {
     const char* model;
     std::vector<double> truth;
     FitLoss loss;
     RobustLoss robust;
+    bool use_sigma = true;
+    bool weights = false;
   };
   const Case cases[] = {
       {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kLog, RobustLoss::kNone},
@@ -296,11 +299,14 @@ TEST(Fitter, TheSystematicStandardErrorIsTheShiftOfARefitUnderTheCommonScale) {
       {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kLog, RobustLoss::kHuber},
       {"lambert+ggx_schlick", {0.2, 0.8, 0.15, 0.04}, FitLoss::kLog, RobustLoss::kNone},
       {"lambert+ashikhmin_shirley_lobe", {0.2, 0.5, 60}, FitLoss::kCosineL2, RobustLoss::kNone},
+      {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kLog, RobustLoss::kNone, false},
+      {"lambert+ggx", {0.3, 0.6, 0.2}, FitLoss::kRelative, RobustLoss::kNone, true, true},
   };
   constexpr double u = 2e-3;  // the scale's relative σ
   for (const Case& c : cases) {
-    SCOPED_TRACE(::testing::Message() << c.model << ", loss " << to_string(c.loss) << ", robust "
-                                      << to_string(c.robust));
+    SCOPED_TRACE(::testing::Message()
+                 << c.model << ", loss " << to_string(c.loss) << ", robust " << to_string(c.robust)
+                 << ", σ used " << c.use_sigma << ", weights " << c.weights);
     const Model m = model(c.model);
     ASSERT_EQ(m.num_parameters(), int(c.truth.size()));
     FitData d = synthetic(m, c.truth, 3000, 0.4, 0.2);
@@ -311,10 +317,12 @@ TEST(Fitter, TheSystematicStandardErrorIsTheShiftOfARefitUnderTheCommonScale) {
       d.sigma.push_back(sigma);
       d.f[i] = std::max(0.0, d.f[i] + sigma * g(rng));
       d.sigma_sys.push_back(u * d.f[i]);
+      if (c.weights) d.weight.push_back(0.5 + 1.5 * std::uniform_real_distribution<>()(rng));
     }
     FitOptions o;
     o.loss = c.loss;
     o.robust = c.robust;
+    o.use_sigma = c.use_sigma;
     auto s = fit(m, d, o);
     ASSERT_TRUE(s) << s.error().message;
     ASSERT_TRUE(s->covariance_ok) << s->covariance_message;
