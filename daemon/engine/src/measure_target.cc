@@ -6,7 +6,8 @@
 //   expose    the sample's ROI at the pose the encoders report (acquisition::sample_roi) set
 //             on the camera, the pipeline's sample mask over it, `repeats` brackets
 //             (acquisition::capture_bracket, the run's BracketPlanner)
-//   pipeline  each bracket merged (merge_hdr), the repeats averaged, Pipeline::process
+//   pipeline  each bracket merged (merge_hdr), the repeats averaged, Pipeline::process, its
+//             directions and points turned from the holder's frame into the sample's
 //   commit    the frames (cropped to the sample's ROI) and the samples, one transaction
 //
 // A pause-now, an abort, an emergency stop or the engine's shutdown ends the attempt at once
@@ -14,6 +15,7 @@
 // nothing of it is stored: the target is measured again, from its move, later.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "engine_impl.h"
 #include "gonio/acquisition/procedure.h"
@@ -24,6 +26,27 @@ namespace gonio::engine {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// The pipeline's directions and points are in the holder's frame (the stage's at ψ = 0); the
+// plan's targets and the stored samples are in the sample's, whose x axis is at x_axis_deg in
+// the holder's (docs/plan.md): azimuths less x_axis_deg, points turned by −x_axis_deg.
+void to_sample_frame(std::vector<calibration::PatchSample>& patches, double x_axis_deg) {
+  if (x_axis_deg == 0) return;
+  const auto azimuth = [x_axis_deg](double phi) {
+    double a = std::fmod(phi - x_axis_deg, 360.0);
+    if (a < 0) a += 360.0;
+    return a >= 360.0 ? 0.0 : a;  // -tiny + 360 rounds to 360
+  };
+  const double c = std::cos(x_axis_deg * std::numbers::pi / 180);
+  const double s = std::sin(x_axis_deg * std::numbers::pi / 180);
+  for (calibration::PatchSample& p : patches) {
+    p.phi_i_deg = azimuth(p.phi_i_deg);
+    p.phi_o_deg = azimuth(p.phi_o_deg);
+    const double x = p.x_mm, y = p.y_mm;
+    p.x_mm = c * x + s * y;
+    p.y_mm = -s * x + c * y;
+  }
+}
 
 // The repeats of a target, each merged on its own, averaged: the mean rate, the variance of
 // the mean, the flags of any, the exposures used in all.
@@ -215,6 +238,7 @@ class RunEngine::Impl::TargetMeasurement {
     auto patches = r_.pipeline->process(average(std::move(merged)), joints_);
     if (!patches) return failed(patches.error(), "pipeline");
     patches_ = std::move(*patches);
+    to_sample_frame(patches_, r_.plan.sample.x_axis_deg);
     return std::nullopt;
   }
 

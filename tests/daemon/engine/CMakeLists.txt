@@ -5,7 +5,7 @@
 gonio_add_test(engine_unit_test SOURCES unit_test.cc LABEL unit DEPS gonio::engine)
 target_include_directories(engine_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/daemon/engine/src)
 target_link_libraries(engine_unit_test PRIVATE spdlog::spdlog fmt::fmt)
-foreach(name run pause suspender restart operator bus_faults references roi)
+foreach(name run pause suspender restart operator bus_faults references roi truth)
   gonio_add_test(engine_${name}_test SOURCES ${name}_test.cc LABEL sim
                  DEPS gonio::engine gonio::instrument gonio::sim_truth OpenCV::core OpenCV::imgcodecs)
   add_dependencies(engine_${name}_test gonio-sim)
