@@ -223,8 +223,10 @@ Result<Frame> StreamReceiver::assemble(const Leader& leader, milliseconds timeou
     return make_error(ErrorCode::kProtocol, "{}: leader announces {} bytes, more than {}", where,
                       *expected, kMaxFrameBytes);
   }
+  // Room for what the configured transfers carry: a leader's claim alone (up to 1 GiB) is
+  // not reserved, so a frame costs the memory of what arrives.
   std::vector<std::uint8_t> payload;
-  payload.reserve(*expected);
+  payload.reserve(std::min<std::uint64_t>(*expected, layout_.capacity()));
   std::size_t trailer_size = 0;
   for (;;) {
     auto n = next_transfer(timeout);
