@@ -25,6 +25,7 @@ endfunction()
 
 gonio_add_fuzzer(genicam_xml_fuzz SOURCES genicam_xml_fuzz.cc DEPS gonio::genicam)
 gonio_add_fuzzer(u3v_packets_fuzz SOURCES u3v_packets_fuzz.cc DEPS gonio::u3v)
+gonio_add_fuzzer(u3v_stream_fuzz SOURCES u3v_stream_fuzz.cc DEPS gonio::u3v)
 gonio_add_fuzzer(sample_file_fuzz SOURCES sample_file_fuzz.cc DEPS gonio::brdf)
 gonio_add_fuzzer(calibration_json_fuzz SOURCES calibration_json_fuzz.cc DEPS gonio::calibration)
 gonio_add_fuzzer(zaber_protocol_fuzz SOURCES zaber_protocol_fuzz.cc DEPS gonio::zaber)
