@@ -98,9 +98,15 @@ void correct_curvature(std::vector<PatchSample>& patches, const std::vector<Patc
   std::vector<std::uint8_t> usable(patches.size());
   for (std::size_t k = 0; k < patches.size(); ++k)
     usable[k] = curvature_usable(patches[k], min_pixels);
+  // A patch whose pixels do not spread (one pixel: bin_px 1) has nothing to correct,
+  // ½ tr(Ĥ S) = 0 exactly, and needs no fit.
+  const auto needs_fix = [&](std::size_t k) {
+    const PatchMoments& m = moments[k];
+    return usable[k] && (m.suu > 0 || m.svv > 0 || m.suv != 0);
+  };
   std::vector<Correction> fixes(patches.size());
   for (std::size_t k = 0; k < patches.size(); ++k) {
-    if (!usable[k]) continue;
+    if (!needs_fix(k)) continue;
     // The neighbourhood that amplifies the noise least, if it does so by at most kMaxGain.
     // (A noise-free image, σ = 0, has no noise to amplify.)
     const double limit = kMaxGain * patches[k].sigma;
@@ -111,7 +117,7 @@ void correct_curvature(std::vector<PatchSample>& patches, const std::vector<Patc
     }
   }
   for (std::size_t k = 0; k < patches.size(); ++k) {
-    if (!usable[k]) continue;
+    if (!needs_fix(k)) continue;
     if (!fixes[k].ok) {
       patches[k].flags |= kPatchUncorrected;
       continue;

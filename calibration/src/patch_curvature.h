@@ -45,7 +45,8 @@ bool curvature_usable(const PatchSample& p, int min_pixels);
 // cannot be estimated (fewer than six usable patches within two bins, or a degenerate
 // arrangement), would raise its σ more than 1.5 times, or exceeds a tenth of its value (a
 // lobe too sharp for the quadratic model at this patch size) keeps its plain mean and gets
-// kPatchUncorrected. `moments[k]` belongs to patches[k]; `bin` is the bin side in pixels.
+// kPatchUncorrected. A patch of one pixel (no spread, S = 0) needs no correction and is left
+// alone. `moments[k]` belongs to patches[k]; `bin` is the bin side in pixels.
 void correct_curvature(std::vector<PatchSample>& patches, const std::vector<PatchMoments>& moments,
                        const PatchGrid& grid, int bin, int min_pixels);
 

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 namespace gonio::calibration {
 namespace {
@@ -192,6 +193,40 @@ TEST(PatchCurvature, WhatCannotBeCorrectedKeepsItsMeanWithTheFlag) {
     correct_curvature(g.patches, g.moments, g.grid, kBin, 64);
     EXPECT_EQ(g.patches[k].brdf, before);
     EXPECT_EQ(g.patches[k].flags, kPatchTooFewPixels);
+  }
+}
+
+// One-pixel patches (bin_px 1) have no spread: nothing to correct, so none is changed or
+// flagged, not even where too few neighbours would leave a larger patch uncorrected.
+TEST(PatchCurvature, OnePixelPatchesAreLeftAlone) {
+  std::mt19937_64 rng(15);
+  const Quadratic f = random_quadratic(rng);
+  for (const auto& [cols, rows] : {std::pair{3, 1}, std::pair{7, 7}}) {
+    Grid g;
+    g.grid = {cols, rows, std::vector<int>(std::size_t(cols * rows), -1)};
+    for (int r = 0; r < rows; ++r) {
+      for (int c = 0; c < cols; ++c) {
+        PatchSample p;
+        p.bin_col = c;
+        p.bin_row = r;
+        p.pixels = 1;
+        PatchMoments m;
+        m.u = 440 + c;
+        m.v = 335 + r;
+        p.brdf = f.mean(m);
+        p.sigma = 0.01 * p.brdf;
+        g.grid.index[std::size_t(r * cols + c)] = int(g.patches.size());
+        g.patches.push_back(p);
+        g.moments.push_back(m);
+      }
+    }
+    const std::vector<PatchSample> before = g.patches;
+    correct_curvature(g.patches, g.moments, g.grid, 1, 1);
+    for (std::size_t k = 0; k < g.patches.size(); ++k) {
+      EXPECT_EQ(g.patches[k].brdf, before[k].brdf) << cols << ": " << k;
+      EXPECT_EQ(g.patches[k].sigma, before[k].sigma) << cols << ": " << k;
+      EXPECT_EQ(g.patches[k].flags, 0) << cols << ": " << k;
+    }
   }
 }
 
