@@ -7,7 +7,7 @@
 //             on the camera, the pipeline's sample mask over it, `repeats` brackets
 //             (acquisition::capture_bracket, the run's BracketPlanner)
 //   pipeline  each bracket merged (merge_hdr), the repeats averaged, Pipeline::process, its
-//             directions and points turned from the holder's frame into the sample's
+//             directions and points turned from the rotation stage's frame into the sample's
 //   commit    the frames (cropped to the sample's ROI) and the samples, one transaction
 //
 // A pause-now, an abort, an emergency stop or the engine's shutdown ends the attempt at once
@@ -27,9 +27,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The pipeline's directions and points are in the holder's frame (the stage's at ψ = 0); the
-// plan's targets and the stored samples are in the sample's, whose x axis is at x_axis_deg in
-// the holder's (docs/plan.md): azimuths less x_axis_deg, points turned by −x_axis_deg.
+// The pipeline's directions and points are in the rotation stage's frame (the one that turns
+// with ψ); the plan's targets and the stored samples are in the sample's, whose x axis is at
+// x_axis_deg in the stage's (docs/plan.md): azimuths less x_axis_deg, points turned by
+// −x_axis_deg. A direction along the normal keeps φ = 0 (kinematics::to_direction's rule).
 void to_sample_frame(std::vector<calibration::PatchSample>& patches, double x_axis_deg) {
   if (x_axis_deg == 0) return;
   const auto azimuth = [x_axis_deg](double phi) {
@@ -40,8 +41,8 @@ void to_sample_frame(std::vector<calibration::PatchSample>& patches, double x_ax
   const double c = std::cos(x_axis_deg * std::numbers::pi / 180);
   const double s = std::sin(x_axis_deg * std::numbers::pi / 180);
   for (calibration::PatchSample& p : patches) {
-    p.phi_i_deg = azimuth(p.phi_i_deg);
-    p.phi_o_deg = azimuth(p.phi_o_deg);
+    if (p.theta_i_deg > 0) p.phi_i_deg = azimuth(p.phi_i_deg);
+    if (p.theta_o_deg > 0) p.phi_o_deg = azimuth(p.phi_o_deg);
     const double x = p.x_mm, y = p.y_mm;
     p.x_mm = c * x + s * y;
     p.y_mm = -s * x + c * y;

@@ -1,7 +1,8 @@
 // Each stored sample against the simulator's f_r at the sample's own directions: a run of the
 // engine on gonio-sim with the truth calibration, on a glossy isotropic sample (Lambert
 // ρ = 0.05 plus GGX k_s = 0.2, α = 0.2) and on an anisotropic one (GGX α_x = 0.15, α_y = 0.4,
-// its slow axis at 30° to the sample's x axis) mounted with its x axis at 20° to the stage's.
+// its α_x axis at 30° to the rotation stage's x axis) whose plan puts the sample's x axis at
+// 20° to the stage's (so that axis is at 10° in the sample's frame).
 // Where f_r depends on the direction, a sample whose directions were swapped, mirrored, taken
 // from the wrong azimuth or from the plan rather than from its pixels would be far from the
 // truth at its stored directions: the same statistics with the azimuths mirrored, or without the
@@ -107,8 +108,8 @@ void measure_against_truth(const Material& material, const std::string& pairs, d
     EXPECT_GE(good.size(), 4u) << "target " << target.index;
     all.insert(all.end(), good.begin(), good.end());
   }
-  // The stored azimuths are the sample's; the simulator's material is fixed to the holder's
-  // frame (the stage's at azimuth 0), where the sample's x axis is at x_axis_deg.
+  // The stored azimuths are the sample's; the simulator's material is fixed to the rotation
+  // stage's frame, where the sample's x axis is at x_axis_deg.
   const double x = x_axis_deg;
   const Agreement right = agreement(all, *made, params, [x](double pi, double po) {
     return std::pair{pi + x, po + x};
@@ -138,7 +139,7 @@ void measure_against_truth(const Material& material, const std::string& pairs, d
   }
 }
 
-// Off the plane of incidence on both sides, so that a mirrored azimuth moves the lobe.
+// One pair in the plane of incidence, five off it on both sides.
 constexpr const char* kGlossyPairs =
     "theta_i,phi_i,theta_o,phi_o\n"
     "30,0,30,180\n"
@@ -154,7 +155,7 @@ TEST(EngineTruth, GlossySamplesMatchTheTruthAtTheirDirections) {
 }
 
 // Near-specular pairs at several azimuths of the sample: the lobe's width changes with the
-// azimuth of the half vector relative to the slow axis.
+// azimuth of the half vector relative to the α_x axis.
 constexpr const char* kAnisotropicPairs =
     "theta_i,phi_i,theta_o,phi_o\n"
     "30,0,30,180\n"
