@@ -30,12 +30,12 @@ struct Quadratic {
   }
 };
 
-// A full bin's moments: the pixel centres of a kBin × kBin square.
-PatchMoments full_bin(int col, int row) {
+// A full bin's moments: the pixel centres of a bin × bin square.
+PatchMoments full_bin(int col, int row, int bin = kBin) {
   PatchMoments m;
-  m.u = 400 + col * kBin + 0.5 * (kBin - 1);
-  m.v = 300 + row * kBin + 0.5 * (kBin - 1);
-  m.suu = m.svv = (kBin * kBin - 1) / 12.0;
+  m.u = 400 + col * bin + 0.5 * (bin - 1);
+  m.v = 300 + row * bin + 0.5 * (bin - 1);
+  m.suu = m.svv = (bin * bin - 1) / 12.0;
   return m;
 }
 
@@ -45,8 +45,8 @@ struct Grid {
   PatchGrid grid;
 };
 
-// cols × rows full bins with means from `f`, σ = 1 % of the value.
-Grid make_grid(int cols, int rows, const Quadratic& f) {
+// cols × rows full bins of bin × bin pixels with means from `f`, σ = 1 % of the value.
+Grid make_grid(int cols, int rows, const Quadratic& f, int bin = kBin) {
   Grid g;
   g.grid = {cols, rows, std::vector<int>(std::size_t(cols * rows), -1)};
   for (int r = 0; r < rows; ++r) {
@@ -54,8 +54,8 @@ Grid make_grid(int cols, int rows, const Quadratic& f) {
       PatchSample p;
       p.bin_col = c;
       p.bin_row = r;
-      p.pixels = kBin * kBin;
-      const PatchMoments m = full_bin(c, r);
+      p.pixels = bin * bin;
+      const PatchMoments m = full_bin(c, r, bin);
       p.brdf = f.mean(m);
       p.sigma = 0.01 * p.brdf;
       g.grid.index[std::size_t(r * cols + c)] = int(g.patches.size());
@@ -202,24 +202,7 @@ TEST(PatchCurvature, OnePixelPatchesAreLeftAlone) {
   std::mt19937_64 rng(15);
   const Quadratic f = random_quadratic(rng);
   for (const auto& [cols, rows] : {std::pair{3, 1}, std::pair{7, 7}}) {
-    Grid g;
-    g.grid = {cols, rows, std::vector<int>(std::size_t(cols * rows), -1)};
-    for (int r = 0; r < rows; ++r) {
-      for (int c = 0; c < cols; ++c) {
-        PatchSample p;
-        p.bin_col = c;
-        p.bin_row = r;
-        p.pixels = 1;
-        PatchMoments m;
-        m.u = 440 + c;
-        m.v = 335 + r;
-        p.brdf = f.mean(m);
-        p.sigma = 0.01 * p.brdf;
-        g.grid.index[std::size_t(r * cols + c)] = int(g.patches.size());
-        g.patches.push_back(p);
-        g.moments.push_back(m);
-      }
-    }
+    Grid g = make_grid(cols, rows, f, 1);
     const std::vector<PatchSample> before = g.patches;
     correct_curvature(g.patches, g.moments, g.grid, 1, 1);
     for (std::size_t k = 0; k < g.patches.size(); ++k) {
