@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <istream>
 #include <numbers>
 
 #include "gonio/brdf/model.h"
@@ -69,11 +70,20 @@ Result<MerlTable> MerlTable::read(const std::string& path) {
   if (!in) {
     return make_error(ErrorCode::kIo, "MERL table {}: cannot open: {}", path, std::strerror(errno));
   }
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) {
+    return make_error(ErrorCode::kIo, "MERL table {}: cannot get its size: {}", path, ec.message());
+  }
+  return parse(in, size, path);
+}
+
+Result<MerlTable> MerlTable::parse(std::istream& in, std::uintmax_t size, std::string_view name) {
   std::int32_t dims[3] = {0, 0, 0};
   in.read(reinterpret_cast<char*>(dims), kHeaderBytes);
   if (static_cast<std::size_t>(in.gcount()) != kHeaderBytes) {
     return make_error(ErrorCode::kInvalidArgument,
-                      "MERL table {}: truncated: {} bytes, shorter than the {}-byte header", path,
+                      "MERL table {}: truncated: {} bytes, shorter than the {}-byte header", name,
                       in.gcount(), kHeaderBytes);
   }
   for (std::int32_t& d : dims) {
@@ -85,29 +95,25 @@ Result<MerlTable> MerlTable::read(const std::string& path) {
     return make_error(ErrorCode::kInvalidArgument,
                       "MERL table {}: dimensions {} x {} x {}, expected 90 x 90 x 180 "
                       "(theta_h, theta_d, phi_d)",
-                      path, dims[0], dims[1], dims[2]);
+                      name, dims[0], dims[1], dims[2]);
   }
-  std::error_code ec;
-  const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) {
-    return make_error(ErrorCode::kIo, "MERL table {}: cannot get its size: {}", path, ec.message());
-  }
-  const std::uintmax_t data_bytes = size - kHeaderBytes;
+  // The header was read whole, so size >= kHeaderBytes unless the stated size is wrong.
+  const std::uintmax_t data_bytes = size < kHeaderBytes ? 0 : size - kHeaderBytes;
   if (data_bytes < kDataBytes) {
     return make_error(ErrorCode::kInvalidArgument,
                       "MERL table {}: truncated: {} bytes of table data, expected {} "
                       "(3 x 90 x 90 x 180 doubles)",
-                      path, data_bytes, kDataBytes);
+                      name, data_bytes, kDataBytes);
   }
   if (data_bytes > kDataBytes) {
     return make_error(ErrorCode::kInvalidArgument,
                       "MERL table {}: {} unexpected bytes after the 3 x 90 x 90 x 180 doubles",
-                      path, data_bytes - kDataBytes);
+                      name, data_bytes - kDataBytes);
   }
   MerlTable table;
   in.read(reinterpret_cast<char*>(table.data_.data()), kDataBytes);
   if (static_cast<std::size_t>(in.gcount()) != kDataBytes) {
-    return make_error(ErrorCode::kIo, "MERL table {}: read {} of {} bytes of table data", path,
+    return make_error(ErrorCode::kIo, "MERL table {}: read {} of {} bytes of table data", name,
                       in.gcount(), kDataBytes);
   }
   swap_doubles_if_big_endian(&table.data_);
@@ -119,7 +125,7 @@ Result<MerlTable> MerlTable::read(const std::string& path) {
     return make_error(ErrorCode::kInvalidArgument,
                       "MERL table {}: non-finite value {} in the {} channel at theta_h index "
                       "{}, theta_d index {}, phi_d index {}",
-                      path, *bad, kChannelNames[i / kCellsPerChannel],
+                      name, *bad, kChannelNames[i / kCellsPerChannel],
                       cell / (kThetaDCells * kPhiDCells), (cell / kPhiDCells) % kThetaDCells,
                       cell % kPhiDCells);
   }

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <sstream>
 
 #include "brdf_test_util.h"
 #include "gonio/brdf/factory.h"
@@ -200,6 +201,34 @@ TEST(MerlTable, ReadErrorsNameTheFileAndWhatIsWrong) {
   const std::string c = error_of(corrupt);
   EXPECT_THAT(c, HasSubstr(corrupt));
   EXPECT_THAT(c, HasSubstr("green channel at theta_h index 2, theta_d index 3, phi_d index 4"));
+}
+
+// parse() reads a stream that holds as many bytes as it is told: it names what it is given,
+// and a stream that ends before its stated size (a file that shrank after its size was
+// taken) is an I/O error with the bytes read, not a table of zeros.
+TEST(MerlTable, ParseReadsAStreamOfAStatedSize) {
+  MerlTable t = MerlTable::zeros();
+  t.set_stored(2, 80, 10, 170, 42.0);
+  gonio::testing::TempDir dir;
+  ASSERT_TRUE(t.write(dir.file("t.binary")).has_value());
+  std::ifstream file(dir.file("t.binary"), std::ios::binary);
+  std::stringstream bytes;
+  bytes << file.rdbuf();
+  const std::string whole = bytes.str();
+  ASSERT_EQ(whole.size(), kHeader + kData);
+
+  std::istringstream in(whole);
+  auto back = MerlTable::parse(in, whole.size(), "whole stream");
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_EQ(back->stored(2, 80, 10, 170), 42.0);
+
+  std::istringstream shrunk(whole.substr(0, whole.size() - 100));
+  auto short_read = MerlTable::parse(shrunk, whole.size(), "shrunk stream");
+  ASSERT_FALSE(short_read.has_value());
+  EXPECT_EQ(short_read.error().code, ErrorCode::kIo);
+  EXPECT_THAT(short_read.error().message, ::testing::HasSubstr("shrunk stream"));
+  EXPECT_THAT(short_read.error().message,
+              ::testing::HasSubstr(fmt::format("read {} of {} bytes", kData - 100, kData)));
 }
 
 class MerlFromModel : public ::testing::Test {

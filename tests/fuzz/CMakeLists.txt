@@ -8,7 +8,12 @@
 set(GONIO_FUZZ_RUNS 100000 CACHE STRING "libFuzzer runs per fuzz test")
 
 function(gonio_add_fuzzer name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  # RUNS: fewer runs than GONIO_FUZZ_RUNS for a target whose runs are slow (each MERL run
+  # reads a whole 35 MB table).
+  cmake_parse_arguments(ARG "" "RUNS" "SOURCES;DEPS" ${ARGN})
+  if(NOT ARG_RUNS)
+    set(ARG_RUNS ${GONIO_FUZZ_RUNS})
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
@@ -18,7 +23,7 @@ function(gonio_add_fuzzer name)
     string(REGEX REPLACE "_fuzz$" "" corpus ${name})
     set(scratch ${CMAKE_BINARY_DIR}/fuzz/scratch/${name})
     add_test(NAME ${name}
-      COMMAND sh -c "rm -rf '${scratch}' && mkdir -p '${scratch}' && exec '$<TARGET_FILE:${name}>' -seed=1 -runs=${GONIO_FUZZ_RUNS} -rss_limit_mb=2048 -timeout=10 '${scratch}' '${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus}'")
+      COMMAND sh -c "rm -rf '${scratch}' && mkdir -p '${scratch}' && exec '$<TARGET_FILE:${name}>' -seed=1 -runs=${ARG_RUNS} -rss_limit_mb=2048 -timeout=10 '${scratch}' '${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus}'")
     set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 300)
   endif()
 endfunction()
@@ -27,6 +32,7 @@ gonio_add_fuzzer(genicam_xml_fuzz SOURCES genicam_xml_fuzz.cc DEPS gonio::genica
 gonio_add_fuzzer(u3v_packets_fuzz SOURCES u3v_packets_fuzz.cc DEPS gonio::u3v)
 gonio_add_fuzzer(u3v_stream_fuzz SOURCES u3v_stream_fuzz.cc DEPS gonio::u3v)
 gonio_add_fuzzer(sample_file_fuzz SOURCES sample_file_fuzz.cc DEPS gonio::brdf)
+gonio_add_fuzzer(merl_table_fuzz SOURCES merl_table_fuzz.cc DEPS gonio::brdf RUNS 1000)
 gonio_add_fuzzer(calibration_json_fuzz SOURCES calibration_json_fuzz.cc DEPS gonio::calibration)
 gonio_add_fuzzer(zaber_protocol_fuzz SOURCES zaber_protocol_fuzz.cc DEPS gonio::zaber)
 gonio_add_fuzzer(scpi_protocol_fuzz SOURCES scpi_protocol_fuzz.cc DEPS gonio::light)

@@ -25,10 +25,13 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gonio/brdf/component.h"
@@ -58,6 +61,9 @@ class MerlTable {
   // 90 × 90 × 180 (with those found), bytes after the table, a non-finite value (with its
   // channel and cell).
   static Result<MerlTable> read(const std::string& path);
+  // The same from a stream that holds `size` bytes from its current position (a file's
+  // size, as read() gives it); messages name `name`. The stream is read once, in order.
+  static Result<MerlTable> parse(std::istream& in, std::uintmax_t size, std::string_view name);
   // Samples rgb(ω_i, ω_o) (f_r in sr⁻¹ per channel) at every cell centre with φ_h = 0.
   static MerlTable from_function(
       const std::function<std::array<double, 3>(const Vec3<double>&, const Vec3<double>&)>& rgb);
