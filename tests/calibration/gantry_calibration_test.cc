@@ -151,39 +151,7 @@ TEST(GantryCalibration, RecoversTheSimulatedInstrumentWithinTheIssuesBounds) {
   sim::SceneOptions scene = scene_of(truth);
   scene.optics.k1 = -0.1;  // a lens with some distortion, as a real one has
   scene.optics.k2 = 0.2;
-  GeometricCalibrationInput input;
-
-  // 1. Intrinsics: a large board (15 × 12 squares of 5 mm on a 100 mm plate).
-  sim::ChessboardTarget large;
-  large.squares_x = 15;
-  large.squares_y = 12;
-  large.square_m = 0.005;
-  large.plate_m = 0.1;
-  {
-    GeometricRig rig(scene, large);
-    const double azimuths[] = {0, 90, 180, 270, 8, 97, 188, 263};
-    std::size_t k = 0;
-    std::uint64_t frame = 0;
-    for (Joints j : board_poses(55, 70)) {
-      j.azimuth_deg = azimuths[k++ % std::size(azimuths)];
-      if (!rig.plate_in_frame(j)) continue;
-      auto v = detect_chessboard(rig.board_frame(j, ++frame).frame, rig.spec(),
-                                 fmt::format("intrinsics view {}", frame));
-      ASSERT_TRUE(v) << v.error().message;
-      input.intrinsics_views.push_back(std::move(*v));
-    }
-  }
-  // 2. The gantry: the sample-sized board at board_poses().
-  GeometricRig rig(scene, sim::ChessboardTarget{});
-  std::uint64_t frame = 100;
-  for (const Joints& j : board_poses()) {
-    auto v = detect_chessboard(rig.board_frame(j, ++frame).frame, rig.spec(),
-                               fmt::format("board view {}", frame));
-    ASSERT_TRUE(v) << v.error().message;
-    input.board.push_back({j, std::move(*v)});
-  }
-  // 3. The light arm: the mirror, scanned at four camera angles.
-  input.mirror = testing::scan_mirror(rig, mirror_scan_poses({-12, -25, -40, -55}));
+  const GeometricCalibrationInput input = testing::simulated_calibration_input(scene);
   std::printf("%zu intrinsics views, %zu board views, %zu highlights\n",
               input.intrinsics_views.size(), input.board.size(), input.mirror.size());
   ASSERT_GE(input.mirror.size(), 16u);

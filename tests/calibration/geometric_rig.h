@@ -10,6 +10,7 @@
 #include "calibration_rig.h"
 #include "chain_truth.h"
 #include "gonio/calibration/chessboard.h"
+#include "gonio/calibration/gantry_calibration.h"
 #include "gonio/calibration/gantry_model.h"
 #include "gonio/calibration/mirror_scan.h"
 
@@ -137,6 +138,44 @@ inline std::vector<MirrorObservation> scan_mirror(GeometricRig& rig,
   }
   rig.mount_target();
   return out;
+}
+
+// The views of the whole geometric calibration of a simulated instrument, as the procedure
+// takes them: for the intrinsics, a large board (15 × 12 squares of 5 mm on a 100 mm plate)
+// at board_poses(55, 70) turned to eight azimuths; for the gantry, the sample-sized board at
+// board_poses(); for the light arm, the mirror scanned at four camera angles. A view whose
+// board is not found fails the calling test.
+inline GeometricCalibrationInput simulated_calibration_input(const sim::SceneOptions& scene) {
+  GeometricCalibrationInput input;
+  sim::ChessboardTarget large;
+  large.squares_x = 15;
+  large.squares_y = 12;
+  large.square_m = 0.005;
+  large.plate_m = 0.1;
+  {
+    GeometricRig rig(scene, large);
+    const double azimuths[] = {0, 90, 180, 270, 8, 97, 188, 263};
+    std::size_t k = 0;
+    std::uint64_t frame = 0;
+    for (Joints j : board_poses(55, 70)) {
+      j.azimuth_deg = azimuths[k++ % std::size(azimuths)];
+      if (!rig.plate_in_frame(j)) continue;
+      auto v = detect_chessboard(rig.board_frame(j, ++frame).frame, rig.spec(),
+                                 fmt::format("intrinsics view {}", frame));
+      EXPECT_TRUE(v) << v.error().message;
+      if (v) input.intrinsics_views.push_back(std::move(*v));
+    }
+  }
+  GeometricRig rig(scene, sim::ChessboardTarget{});
+  std::uint64_t frame = 100;
+  for (const Joints& j : board_poses()) {
+    auto v = detect_chessboard(rig.board_frame(j, ++frame).frame, rig.spec(),
+                               fmt::format("board view {}", frame));
+    EXPECT_TRUE(v) << v.error().message;
+    if (v) input.board.push_back({j, std::move(*v)});
+  }
+  input.mirror = scan_mirror(rig, mirror_scan_poses({-12, -25, -40, -55}));
+  return input;
 }
 
 }  // namespace gonio::calibration::testing
