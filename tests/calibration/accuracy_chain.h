@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "gonio/brdf/factory.h"
 #include "gonio/calibration/hdr.h"
 #include "gonio/calibration/pipeline.h"
 #include "gonio/calibration/white_reference.h"
@@ -32,13 +33,14 @@ inline double lamp_output(bool drift, std::uint64_t n) {
 struct Chain {
   GantryParameters truth = issue_errors();
   sim::SceneOptions options = scene_options(truth);
-  // The geometry the pipeline is given: the instrument's true one (the geometric
-  // calibration's recovery of it is tested in gantry_calibration_test).
+  // The geometry the pipeline is given: the instrument's true one by default;
+  // calibrated_accuracy_test gives it the geometric calibration's.
   InstrumentGeometry geometry{to_intrinsics(options.optics), truth};
   const SensorCalibration& sensor = measured_calibration();
   bool drift = false;
   bool ignore_monitor = false;  // the control: pretend the lamp is steady
   std::uint64_t frames = 1;     // keys the noise and the drift
+  bool check_constant = true;   // C within 5·10⁻⁴ of the truth (steady lamp, monitor used)
 
   // The bracket of one target as the planner directs it, merged.
   LinearImage capture(const CalibrationRig& rig, const Joints& joints,
@@ -90,7 +92,7 @@ struct Chain {
     std::printf("white standard: C = %.6g ± %.2g (σ_C/C = %.2g), %zu pixels; C/truth − 1 = %.2g\n",
                 ref->constant, ref->constant_sigma, ref->constant_sigma / ref->constant,
                 ref->pixels, ref->constant / true_c - 1);
-    if (!ignore_monitor && !drift) {
+    if (check_constant && !ignore_monitor && !drift) {
       EXPECT_NEAR(ref->constant / true_c, 1, 5e-4);
     }
     return c;
@@ -163,6 +165,33 @@ inline std::vector<PatchTruth> lambertian_run(Chain& chain) {
     for (PatchTruth& p : measure(chain, rig, *pipeline, j)) {
       if (p.patch.theta_i_deg <= 60 && p.patch.theta_o_deg <= 60) all.push_back(p);
     }
+  }
+  return all;
+}
+
+// A glossy sample (Lambert ρ 0.05 + GGX α 0.2) at four poses, two of them near the mirror
+// direction and one off the plane of incidence; each pose's bracket printed.
+inline std::vector<PatchTruth> glossy_run(Chain& chain) {
+  const PipelineCalibration cal = chain.calibrate();
+  auto pipeline = Pipeline::create(cal);
+  EXPECT_TRUE(pipeline) << pipeline.error().message;
+  if (!pipeline) return {};
+  brdf::Model model = *brdf::make_model("lambert+ggx");
+  std::vector<double> params = model.default_parameters();
+  params[std::size_t(*model.find_parameter("lambert.rho"))] = 0.05;
+  params[std::size_t(*model.find_parameter("ggx.alpha"))] = 0.2;
+  auto material = sim::Material::analytic(model, params);
+  EXPECT_TRUE(material) << material.error().message;
+  if (!material) return {};
+  CalibrationRig rig(chain.options, *material);
+  std::vector<PatchTruth> all;
+  for (const Joints& j : {pose_for(30, 0, 30, 180), pose_for(45, 0, 40, 180),
+                          pose_for(20, 0, 60, 180), pose_for(60, 0, 20, 120)}) {
+    std::string reason;
+    const auto v = measure(chain, rig, *pipeline, j, &reason);
+    std::printf("  pose (%.1f, %.1f, %.1f, %.1f): %zu patches; %s\n", j.light_deg, j.detector_deg,
+                j.tilt_deg, j.azimuth_deg, v.size(), reason.c_str());
+    all.insert(all.end(), v.begin(), v.end());
   }
   return all;
 }

@@ -53,25 +53,7 @@ TEST(Accuracy, ThreePercentLampDriftIsNormalisedAway) {
 
 TEST(Accuracy, GlossyWithinTwoPercentOfTheTruthAndStatedSigmasHonest) {
   Chain chain;
-  const PipelineCalibration cal = chain.calibrate();
-  auto pipeline = Pipeline::create(cal);
-  ASSERT_TRUE(pipeline) << pipeline.error().message;
-  brdf::Model model = *brdf::make_model("lambert+ggx");
-  std::vector<double> params = model.default_parameters();
-  params[std::size_t(*model.find_parameter("lambert.rho"))] = 0.05;
-  params[std::size_t(*model.find_parameter("ggx.alpha"))] = 0.2;
-  auto material = sim::Material::analytic(model, params);
-  ASSERT_TRUE(material) << material.error().message;
-  CalibrationRig rig(chain.options, *material);
-  std::vector<PatchTruth> all;
-  for (const Joints& j : {pose_for(30, 0, 30, 180), pose_for(45, 0, 40, 180),
-                          pose_for(20, 0, 60, 180), pose_for(60, 0, 20, 120)}) {
-    std::string reason;
-    const auto v = measure(chain, rig, *pipeline, j, &reason);
-    std::printf("  pose (%.1f, %.1f, %.1f, %.1f): %zu patches; %s\n", j.light_deg, j.detector_deg,
-                j.tilt_deg, j.azimuth_deg, v.size(), reason.c_str());
-    all.insert(all.end(), v.begin(), v.end());
-  }
+  const std::vector<PatchTruth> all = glossy_run(chain);
   double peak = 0, low = 1e300;
   for (const PatchTruth& p : all)
     peak = std::max(peak, p.truth);
