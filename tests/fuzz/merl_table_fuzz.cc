@@ -9,10 +9,10 @@
 // Beyond never crashing, hanging or leaking, it checks the reader's and the lookups'
 // promises, and aborts when one breaks: a table is accepted only from a file of exactly the
 // right length with 90, 90, 180 in its header (any order) and finite values; a refusal names
-// the file; on an accepted table, a nearest lookup is the stored value of the cell that
-// cell_of gives times the channel's scale, or zero for a negative (missing) value; a trilinear
-// lookup lies between zero and the channel's largest value; and both are zero below the
-// horizon.
+// the file; in an accepted table, cells hold the file's values at their places; a nearest
+// lookup is the stored value of the cell that cell_of gives times the channel's scale, or
+// zero for a negative (missing) value; a trilinear lookup lies between zero and the largest
+// value; and both are zero below the horizon.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -99,9 +99,31 @@ double le_double(const std::uint8_t* p) {
   return v;
 }
 
+// The value that starts at byte `offset` of the table data: the pattern's 8 bytes from phase
+// offset mod p (zero without a pattern).
+double value_at(const std::uint8_t* pattern, std::size_t pattern_size, std::uintmax_t offset) {
+  if (pattern_size == 0) return 0.0;
+  std::uint8_t bytes[8];
+  for (std::size_t b = 0; b < 8; ++b)
+    bytes[b] = pattern[static_cast<std::size_t>((offset + b) % pattern_size)];
+  return le_double(bytes);
+}
+
+// Every value the table holds: value j starts at byte 8j, at phase 8j mod p of a pattern of p
+// bytes, so the values are those at the multiples of gcd(8, p) below p. Each channel holds
+// 1 458 000 consecutive values, far more than p, so each holds all of them.
+std::vector<double> table_values(const std::uint8_t* pattern, std::size_t pattern_size) {
+  if (pattern_size == 0) return {0.0};
+  std::vector<double> out;
+  const std::size_t step = std::gcd(pattern_size, std::size_t{8});
+  for (std::size_t phase = 0; phase < pattern_size; phase += step)
+    out.push_back(value_at(pattern, pattern_size, phase));
+  return out;
+}
+
 // What the reader must do with a file: accept it or not.
 bool acceptable(const std::uint8_t* header, std::size_t header_size, std::uintmax_t stated,
-                std::uintmax_t length, const std::uint8_t* pattern, std::size_t pattern_size) {
+                std::uintmax_t length, const std::vector<double>& values) {
   if (header_size < kHeader || stated != kExactSize || length != stated) return false;
   std::array<std::int32_t, 3> dims{};
   for (int d = 0; d < 3; ++d) {
@@ -112,17 +134,7 @@ bool acceptable(const std::uint8_t* header, std::size_t header_size, std::uintma
   }
   std::sort(dims.begin(), dims.end());
   if (dims != std::array<std::int32_t, 3>{90, 90, 180}) return false;
-  // The j-th value starts at byte 8j of the data, at phase 8j mod p of a pattern of p bytes:
-  // the multiples of gcd(8, p), all of which occur (the table holds far more than p values).
-  if (pattern_size == 0) return true;
-  const std::size_t step = std::gcd(pattern_size, std::size_t{8});
-  for (std::size_t phase = 0; phase < pattern_size; phase += step) {
-    std::uint8_t bytes[8];
-    for (std::size_t b = 0; b < 8; ++b)
-      bytes[b] = pattern[(phase + b) % pattern_size];
-    if (!std::isfinite(le_double(bytes))) return false;
-  }
-  return true;
+  return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
 }
 
 Vec direction(std::uint16_t theta, std::uint16_t phi) {
@@ -132,13 +144,30 @@ Vec direction(std::uint16_t theta, std::uint16_t phi) {
   return {std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)};
 }
 
-void check_lookups(const MerlTable& table, const std::uint8_t* bytes, std::size_t size) {
-  std::array<double, 3> largest{};
-  for (int c = 0; c < 3; ++c)
-    for (int ih = 0; ih < MerlTable::kThetaHCells; ++ih)
-      for (int id = 0; id < MerlTable::kThetaDCells; ++id)
-        for (int ip = 0; ip < MerlTable::kPhiDCells; ++ip)
-          largest[c] = std::max(largest[c], table.stored(c, ih, id, ip));
+// Cells of every channel, chosen from the input, hold the pattern's value at their place in
+// the file (channel-major, then θ_h, θ_d, φ_d).
+void check_cells(const MerlTable& table, const std::uint8_t* bytes, std::size_t size) {
+  for (std::size_t k = 0; k < 16; ++k) {
+    const std::size_t pick = size == 0 ? k : bytes[k % size] * 131 + k * 7919;
+    const int c = static_cast<int>(k % 3);
+    const int ih = static_cast<int>(pick % MerlTable::kThetaHCells);
+    const int id = static_cast<int>((pick / 7) % MerlTable::kThetaDCells);
+    const int ip = static_cast<int>((pick / 3) % MerlTable::kPhiDCells);
+    const std::uintmax_t index =
+        c * MerlTable::kCellsPerChannel +
+        (std::uintmax_t(ih) * MerlTable::kThetaDCells + std::uintmax_t(id)) *
+            MerlTable::kPhiDCells +
+        std::uintmax_t(ip);
+    const double expected = value_at(bytes, size, 8 * index);
+    const double got = table.stored(c, ih, id, ip);
+    if (std::memcmp(&expected, &got, sizeof got) != 0)
+      broken("a cell does not hold the file's value at its place");
+  }
+}
+
+void check_lookups(const MerlTable& table, const std::uint8_t* bytes, std::size_t size,
+                   const std::vector<double>& values) {
+  const double largest = *std::max_element(values.begin(), values.end());  // in every channel
   std::vector<std::pair<Vec, Vec>> pairs = {{{0, 0, 1}, {0, 0, 1}},
                                             {{0.6, 0, 0.8}, {-0.6, 0, 0.8}},
                                             {{0.6, 0, 0.8}, {0.6, 0, 0.8}},
@@ -166,7 +195,7 @@ void check_lookups(const MerlTable& table, const std::uint8_t* bytes, std::size_
       if (nearest != expected) broken("a nearest lookup is not its cell's scaled value");
       // Eight weighted terms, each rounded: a few units in the last place over the largest
       // value, relative or (for subnormal values) absolute.
-      const double top = std::max(0.0, largest[c]) * scale;
+      const double top = std::max(0.0, largest) * scale;
       const double slack = top * 1e-12 + 8 * std::numeric_limits<double>::denorm_min();
       if (!(trilinear >= 0.0 && trilinear <= top + slack))
         broken("a trilinear lookup lies outside zero and the channel's largest value");
@@ -194,8 +223,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::istream in(&buffer);
   auto table = MerlTable::parse(in, stated, kName);
   // A raw input shorter than a whole table (always, at libFuzzer's sizes) must be refused.
-  const bool should =
-      expanded && acceptable(header, header_size, stated, length, pattern, pattern_size);
+  const std::vector<double> values = table_values(pattern, pattern_size);
+  const bool should = expanded && acceptable(header, header_size, stated, length, values);
   if ((expanded || length < kExactSize) && bool(table) != should)
     broken(should ? "a good table is refused" : "a bad file is accepted");
   if (!table) {
@@ -203,6 +232,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       broken("a refusal does not name the file");
     return 0;
   }
-  check_lookups(*table, pattern, pattern_size);
+  check_cells(*table, pattern, pattern_size);
+  check_lookups(*table, pattern, pattern_size, values);
   return 0;
 }
