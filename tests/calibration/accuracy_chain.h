@@ -148,6 +148,19 @@ inline Stats stats(const std::vector<PatchTruth>& v, double floor = 0) {
   return s;
 }
 
+// The statistics of the patches whose truth is at least `fraction` of the largest (the
+// glossy runs' lobe, where the noise floor does not dominate), and the truth's range.
+inline Stats stats_near_peak(const std::vector<PatchTruth>& v, double fraction, double* low,
+                             double* peak) {
+  *peak = 0;
+  *low = 1e300;
+  for (const PatchTruth& p : v) {
+    *peak = std::max(*peak, p.truth);
+    *low = std::min(*low, p.truth);
+  }
+  return stats(v, fraction * *peak);
+}
+
 // Poses with θ_i, θ_o ≤ 60° over the whole sample (the edge pixels of the sample at the
 // extreme poses reach about 62°; the limit is on the directions, so check it).
 inline std::vector<Joints> poses() {

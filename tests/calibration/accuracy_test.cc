@@ -54,12 +54,8 @@ TEST(Accuracy, ThreePercentLampDriftIsNormalisedAway) {
 TEST(Accuracy, GlossyWithinTwoPercentOfTheTruthAndStatedSigmasHonest) {
   Chain chain;
   const std::vector<PatchTruth> all = glossy_run(chain);
-  double peak = 0, low = 1e300;
-  for (const PatchTruth& p : all)
-    peak = std::max(peak, p.truth);
-  for (const PatchTruth& p : all)
-    low = std::min(low, p.truth);
-  const Stats s = stats(all, 1e-3 * peak);
+  double low = 0, peak = 0;
+  const Stats s = stats_near_peak(all, 1e-3, &low, &peak);
   std::printf(
       "glossy lambert+ggx (α = 0.2): %zu patches, truth %.3g … %.3g sr⁻¹; worst "
       "|f_r/truth − 1| = %.2e, mean %.2e, z mean %.3f sd %.3f\n",

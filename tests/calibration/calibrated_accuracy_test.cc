@@ -24,6 +24,13 @@ namespace {
 
 using namespace testing;
 
+// z spread as with the true geometry, and the calibration's bias a small part of one σ.
+void expect_z_as_with_the_truth(const Stats& s) {
+  EXPECT_LT(std::abs(s.z_mean), 0.25);
+  EXPECT_GT(s.z_sd, 0.8);
+  EXPECT_LT(s.z_sd, 1.25);
+}
+
 class CalibratedAccuracy : public ::testing::Test {
  protected:
   // One geometric calibration of the accuracy chain's instrument, shared by the tests.
@@ -61,27 +68,21 @@ TEST_F(CalibratedAccuracy, LambertianWithinHalfAPercent) {
   EXPECT_GT(s.n, 1000u);
   EXPECT_LT(s.worst, 0.005);
   EXPECT_LT(std::abs(s.mean_rel), 1e-3);
-  EXPECT_LT(std::abs(s.z_mean), 0.25);
-  EXPECT_GT(s.z_sd, 0.8);
-  EXPECT_LT(s.z_sd, 1.25);
+  expect_z_as_with_the_truth(s);
 }
 
 TEST_F(CalibratedAccuracy, GlossyWithinTwoPercent) {
   Chain chain = calibrated_chain();
   const std::vector<PatchTruth> all = glossy_run(chain);
-  double peak = 0;
-  for (const PatchTruth& p : all)
-    peak = std::max(peak, p.truth);
-  const Stats s = stats(all, 1e-3 * peak);
+  double low = 0, peak = 0;
+  const Stats s = stats_near_peak(all, 1e-3, &low, &peak);
   std::printf(
-      "glossy lambert+ggx (α = 0.2), calibrated geometry: %zu patches; worst |f_r/truth − 1| "
-      "= %.2e, mean %.2e, z mean %.3f sd %.3f\n",
-      s.n, s.worst, s.mean_rel, s.z_mean, s.z_sd);
+      "glossy lambert+ggx (α = 0.2), calibrated geometry: %zu patches, truth %.3g … %.3g "
+      "sr⁻¹; worst |f_r/truth − 1| = %.2e, mean %.2e, z mean %.3f sd %.3f\n",
+      s.n, low, peak, s.worst, s.mean_rel, s.z_mean, s.z_sd);
   EXPECT_GT(s.n, 500u);
   EXPECT_LT(s.worst, 0.02);
-  EXPECT_LT(std::abs(s.z_mean), 0.25);
-  EXPECT_GT(s.z_sd, 0.8);
-  EXPECT_LT(s.z_sd, 1.25);
+  expect_z_as_with_the_truth(s);
 }
 
 // Without a calibration the pipeline would take the nominal chain and the reference camera:
