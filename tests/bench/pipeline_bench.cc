@@ -150,10 +150,14 @@ int main(int argc, char** argv) {
   calibration::LinearImage merged;
   calibration::MergeOptions one, two;
   two.threads = 2;
+  // Each timed merge allocates its own output and drops it, as the daemon's do: copying it
+  // into one kept image made the figures depend on the allocator's state (which thread count
+  // ran first), by up to 2×.
   const double merge1 =
-      median_ms(repeats, [&] { merged = *calibration::merge_hdr(bracket, sensor_cal, one); });
+      median_ms(repeats, [&] { (void)calibration::merge_hdr(bracket, sensor_cal, one); });
   const double merge2 =
-      median_ms(repeats, [&] { merged = *calibration::merge_hdr(bracket, sensor_cal, two); });
+      median_ms(repeats, [&] { (void)calibration::merge_hdr(bracket, sensor_cal, two); });
+  merged = *calibration::merge_hdr(bracket, sensor_cal, one);
   std::vector<calibration::PatchSample> patches;
   double first_ms = 0;
   {
