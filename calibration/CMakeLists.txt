@@ -23,3 +23,11 @@ gonio_add_library(calibration
   PUBLIC_DEPS gonio::common gonio::bracket_options gonio::kinematics gonio::brdf
               nlohmann_json::nlohmann_json
   PRIVATE_DEPS Ceres::ceres OpenCV::core OpenCV::calib3d OpenCV::imgproc)
+
+# The HDR merge's loops over blocks of pixels are written to be vectorised (hdr.cc). GCC 12 at
+# -O2 vectorises only loops of a known trip count, and with -ftrapping-math (its default) it
+# does not turn a select of comparisons into vector code; the merge never reads the
+# floating-point exception flags, and neither option changes a result. (Clang vectorises
+# these loops at -O2 and does not trap by default.)
+set_source_files_properties(src/hdr.cc PROPERTIES COMPILE_OPTIONS
+  "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic;-fno-trapping-math>")

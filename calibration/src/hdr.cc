@@ -4,8 +4,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -175,121 +175,198 @@ std::vector<ExposureTerms> exposure_terms(std::span<const Exposure> exposures,
   return terms;
 }
 
-// Pixel i's estimate x_k = (y_k − dark_k)/(t_k m_k) and dark_k in each exposure; the bits of
-// the exposures below saturation. Saturated in one exposure means saturated in every one
-// with more light, whatever their values say.
-std::uint32_t pixel_estimates(const MergeConstants& m, std::size_t i, double* x, double* dark) {
-  std::uint32_t ok_raw = 0;
-  for (int k = 0; k < int(m.terms.size()); ++k) {
-    const ExposureTerms& t = m.terms[std::size_t(k)];
-    const double raw = t.raw[i];
-    dark[k] = t.dark_pixels ? double(t.dark_pixels[i]) + t.dark_offset : t.dark_offset;
-    x[k] = (raw - dark[k]) * t.inv_tm;
-    ok_raw = raw < m.sat ? ok_raw | (1u << k) : 0;
-  }
-  return ok_raw;
+// The merge runs over blocks of kBlock pixels, exposure by exposure, with every per-pixel
+// quantity in an array of the block (structure of arrays) and every rule of hdr.h as a select
+// rather than a branch, so that the compiler vectorises the loops over the block's pixels.
+// Each pixel goes through the same operations in the same order as a pixel-by-pixel merge
+// would (the exposures summed most light first), so the result does not depend on the block
+// size, the threads or the vectorisation.
+constexpr std::size_t kBlock = 256;
+
+// The block loops are compiled twice, for AVX2 (4 doubles a vector) and for the baseline
+// (SSE2, 2), and the processor's is chosen when the program loads (GNU ifunc); the two give
+// the same bits, as neither contracts a multiply and an add.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define GONIO_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GONIO_VECTOR_CLONES
+#endif
+
+// Masks are doubles, 1 or 0, like the values they select between, so that a loop over a
+// block compares, combines (products, max) and selects in the same vector lanes. Every
+// product with a mask is exact, so masking changes no value.
+// max(0, v) and "a or b" of two masks, by value (std::max returns a reference, a select of
+// addresses that the vectoriser does not turn into a select of values).
+inline double positive(double v) {
+  return v > 0.0 ? v : 0.0;
+}
+inline double either(double a, double b) {
+  return a > b ? a : b;
 }
 
-// Saturated in every exposure: the least light's value is a lower bound of the rate.
-void saturated_everywhere(const MergeConstants& m, const double* x, std::size_t i,
-                          LinearImage& out) {
-  const int k = int(m.terms.size()) - 1;
-  const ExposureTerms& t = m.terms[std::size_t(k)];
-  const double var_dn =
-      std::max(0.0, x[k] * t.tm) * m.inv_k + t.var_dark_temporal + t.var_dark_estimate;
-  out.rate[i] = float(x[k]);
-  out.variance[i] = float(var_dn * t.inv_tm * t.inv_tm);
-  out.used[i] = 0;
-  out.flags[i] = kPixelSaturated;
-}
-
-// The exposures a pixel uses at the estimate `est` (hdr.h): those below saturation by
-// value and by the prediction dark + signal + margin σ, and above the noise floor if any is.
-struct Choice {
-  std::uint32_t use = 0;
-  bool no_signal = false;        // no unsaturated exposure reaches the noise floor
-  bool near_saturation = false;  // even the least light is within the margin of saturation
+struct Block {
+  double x[kMaxLitExposures][kBlock];     // (y_k − dark_k)/(t_k m_k)
+  double dark[kMaxLitExposures][kBlock];  // dark_k
+  // Below saturation by value, with every exposure of less light below it too (saturated in
+  // one exposure means saturated in every one with more light).
+  double ok[kMaxLitExposures][kBlock];
+  double pred[kMaxLitExposures][kBlock];   // ok, and the prediction + margin σ below saturation
+  double above[kMaxLitExposures][kBlock];  // the predicted signal reaches the noise floor
+  double raw[kBlock];                      // one exposure's raw values
+  double est[kBlock];                      // the current estimate r̂
+  double sw[kBlock], swx[kBlock], used[kBlock];
+  double any_pred_above[kBlock], any_pred[kBlock], any_ok_above[kBlock];
 };
 
-Choice choose_exposures(const MergeConstants& m, std::uint32_t ok_raw, double est,
-                        const double* dark) {
-  std::uint32_t ok_pred = 0, above_floor = 0;
-  for (int k = 0; k < int(m.terms.size()); ++k) {
-    if (!(ok_raw >> k & 1u)) continue;
+// x_k, dark_k and ok_k of the block's n pixels from `begin`, and the first estimate: the most
+// light of the ok exposures (the longest unsaturated one), or the least light's x when none.
+GONIO_VECTOR_CLONES void block_estimates(const MergeConstants& m, std::size_t begin, std::size_t n,
+                                         Block& b) {
+  const int K = int(m.terms.size());
+  for (int k = 0; k < K; ++k) {
     const ExposureTerms& t = m.terms[std::size_t(k)];
-    const double sig = std::max(0.0, est) * t.tm;
-    const double var_dn = sig * m.inv_k + t.var_dark_temporal;
-    // dark + sig + margin σ < sat, without the square root.
-    const double headroom = m.sat - dark[k] - sig;
-    if (headroom > 0 && headroom * headroom > m.margin2 * var_dn) ok_pred |= 1u << k;
-    if (sig >= t.floor_dn) above_floor |= 1u << k;
+    const std::uint16_t* raw = t.raw + begin;
+    double* x = b.x[k];
+    double* dark = b.dark[k];
+    double* ok = b.ok[k];
+    if (t.dark_pixels) {
+      const float* dp = t.dark_pixels + begin;
+      for (std::size_t j = 0; j < n; ++j)
+        dark[j] = double(dp[j]) + t.dark_offset;
+    } else {
+      for (std::size_t j = 0; j < n; ++j)
+        dark[j] = t.dark_offset;
+    }
+    for (std::size_t j = 0; j < n; ++j)  // through int32: SSE2 converts that to double
+      b.raw[j] = double(std::int32_t(raw[j]));
+    for (std::size_t j = 0; j < n; ++j) {
+      x[j] = (b.raw[j] - dark[j]) * t.inv_tm;
+      ok[j] = b.raw[j] < m.sat ? 1.0 : 0.0;
+    }
   }
-  Choice c;
-  c.use = ok_pred & above_floor;
-  c.no_signal = (ok_raw & above_floor) == 0;
-  if (c.use == 0) c.use = ok_pred;
-  if (c.use == 0) {
-    c.near_saturation = true;
-    c.use = ok_raw;
+  for (int k = K - 2; k >= 0; --k) {
+    for (std::size_t j = 0; j < n; ++j)
+      b.ok[k][j] *= b.ok[k + 1][j];
   }
-  return c;
+  for (std::size_t j = 0; j < n; ++j)
+    b.est[j] = b.x[K - 1][j];
+  for (int k = K - 2; k >= 0; --k) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double ok = b.ok[k][j], x = b.x[k][j], est = b.est[j];  // loaded unconditionally
+      b.est[j] = ok != 0.0 ? x : est;
+    }
+  }
 }
 
-// r̂ = Σ x_k/σ²_k / Σ 1/σ²_k over the exposures `use`, with σ²_k at the estimate `est`, and
-// its variance 1/Σ 1/σ²_k.
-struct Estimate {
-  double rate = 0, variance = 0;
-};
-
-Estimate weighted_mean(const MergeConstants& m, std::uint32_t use, double est, const double* x) {
-  double sw = 0, swx = 0;
-  for (int k = 0; k < int(m.terms.size()); ++k) {
-    if (!(use >> k & 1u)) continue;
-    const ExposureTerms& t = m.terms[std::size_t(k)];
-    const double var_dn =
-        std::max(0.0, est) * t.tm * m.inv_k + t.var_dark_temporal + t.var_dark_estimate;
-    const double w = t.tm * t.tm / var_dn;
-    sw += w;
-    swx += w * x[k];
+// One round at the estimate: which exposures each pixel uses (hdr.h: below saturation by
+// value and by the prediction, above the noise floor if any is), then their weighted mean
+// r̂ = Σ x_k w_k / Σ w_k with w_k = 1/σ²_k = (t_k m_k)² / var_k, into est, sw and swx.
+GONIO_VECTOR_CLONES void block_round(const MergeConstants& m, std::size_t n, Block& b) {
+  const int K = int(m.terms.size());
+  for (std::size_t j = 0; j < n; ++j) {
+    b.any_pred_above[j] = 0;
+    b.any_pred[j] = 0;
+    b.any_ok_above[j] = 0;
   }
-  return {swx / sw, 1 / sw};
+  for (int k = 0; k < K; ++k) {
+    const ExposureTerms& t = m.terms[std::size_t(k)];
+    for (std::size_t j = 0; j < n; ++j) {
+      const double est = b.est[j], ok = b.ok[k][j];
+      const double sig = positive(est) * t.tm;
+      const double var_dn = sig * m.inv_k + t.var_dark_temporal;
+      // dark + sig + margin σ < sat, without the square root.
+      const double headroom = m.sat - b.dark[k][j] - sig;
+      const bool fits = (headroom > 0.0) & (headroom * headroom > m.margin2 * var_dn);
+      const double room = fits ? 1.0 : 0.0;
+      const double pred = ok * room;
+      const double above = sig >= t.floor_dn ? 1.0 : 0.0;
+      b.pred[k][j] = pred;
+      b.above[k][j] = above;
+      b.any_pred_above[j] = either(b.any_pred_above[j], pred * above);
+      b.any_pred[j] = either(b.any_pred[j], pred);
+      b.any_ok_above[j] = either(b.any_ok_above[j], ok * above);
+    }
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    b.sw[j] = 0;
+    b.swx[j] = 0;
+    b.used[j] = 0;
+  }
+  for (int k = 0; k < K; ++k) {
+    const ExposureTerms& t = m.terms[std::size_t(k)];
+    const double tm2 = t.tm * t.tm;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double pred = b.pred[k][j], above = b.above[k][j], ok = b.ok[k][j];
+      const double pa = b.any_pred_above[j], p = b.any_pred[j];
+      // pred·above if any exposure is both, else pred if any is, else ok; all 0 or 1.
+      const double use = pa * (pred * above) + (1.0 - pa) * (p * pred + (1.0 - p) * ok);
+      const double var_dn =
+          positive(b.est[j]) * t.tm * m.inv_k + t.var_dark_temporal + t.var_dark_estimate;
+      const double w = tm2 / var_dn;
+      b.sw[j] += w * use;
+      b.swx[j] += (w * b.x[k][j]) * use;
+      b.used[j] += use;
+    }
+  }
+  // A pixel that uses nothing (no ok exposure; its output is the lower bound) keeps its
+  // estimate, rather than 0/0.
+  for (std::size_t j = 0; j < n; ++j) {
+    const double sw = b.sw[j], swx = b.swx[j], est = b.est[j];
+    b.est[j] = sw > 0.0 ? swx / sw : est;
+  }
 }
 
-// Pixel i of the merge: the first estimate from the longest unsaturated exposure, then
-// `iterations` rounds of choosing the exposures and their weighted mean at the estimate.
-void merge_pixel(const MergeConstants& m, std::size_t i, LinearImage& out) {
-  double x[kMaxLitExposures];
-  double dark[kMaxLitExposures];
-  const std::uint32_t ok_raw = pixel_estimates(m, i, x, dark);
-  if (ok_raw == 0) {
-    saturated_everywhere(m, x, i, out);
-    return;
+// The block's pixels into `out`: the weighted mean, or, saturated in every exposure (no ok
+// exposure) or within the margin of saturation even in the least light (no exposure passes
+// the prediction), the least light's value as a lower bound, flagged saturated.
+void block_output(const MergeConstants& m, std::size_t begin, std::size_t n, const Block& b,
+                  LinearImage& out) {
+  const int K = int(m.terms.size());
+  const ExposureTerms& least = m.terms[std::size_t(K - 1)];
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t i = begin + j;
+    if (b.ok[K - 1][j] == 0.0 || b.any_pred[j] == 0.0) {
+      const double x = b.x[K - 1][j];
+      const double var_dn =
+          std::max(0.0, x * least.tm) * m.inv_k + least.var_dark_temporal + least.var_dark_estimate;
+      out.rate[i] = float(x);
+      out.variance[i] = float(var_dn * least.inv_tm * least.inv_tm);
+      out.used[i] = 0;
+      out.flags[i] = kPixelSaturated;
+      continue;
+    }
+    out.rate[i] = float(b.est[j]);
+    out.variance[i] = float(1 / b.sw[j]);
+    out.used[i] = std::uint8_t(b.used[j]);
+    if (b.any_ok_above[j] == 0.0) out.flags[i] = kPixelNoSignal;
   }
-  Estimate e{x[std::countr_zero(ok_raw)], 0};  // the longest unsaturated exposure
-  Choice chosen;
-  for (int it = 0; it < m.iterations; ++it) {
-    chosen = choose_exposures(m, ok_raw, e.rate, dark);
-    e = weighted_mean(m, chosen.use, e.rate, x);
+}
+
+// Pixels [begin, end): the first estimate from the longest unsaturated exposure, then
+// `iterations` rounds of choosing the exposures and their weighted mean at the estimate. A
+// pixel without an ok exposure takes the rounds too (with nothing used) and is then replaced
+// by its lower bound, so every pixel of a block runs the same code.
+void merge_range(const MergeConstants& m, std::size_t begin, std::size_t end, Block& b,
+                 LinearImage& out) {
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
+    const std::size_t n = std::min(kBlock, end - b0);
+    block_estimates(m, b0, n, b);
+    for (int it = 0; it < m.iterations; ++it)
+      block_round(m, n, b);
+    block_output(m, b0, n, b, out);
   }
-  if (chosen.near_saturation) {
-    saturated_everywhere(m, x, i, out);
-    return;
-  }
-  out.rate[i] = float(e.rate);
-  out.variance[i] = float(e.variance);
-  out.used[i] = std::uint8_t(std::popcount(chosen.use));
-  if (chosen.no_signal) out.flags[i] = kPixelNoSignal;
 }
 
 // Every pixel of the ROI, on `threads` threads of whole rows each; each pixel is computed the
 // same way whichever thread runs it.
 void merge_pixels(const MergeConstants& m, const Roi& roi, int threads, LinearImage& out) {
-  const auto merge_range = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i)
-      merge_pixel(m, i, out);
+  const std::size_t npx = std::size_t(roi.width) * std::size_t(roi.height);
+  const auto run = [&](std::size_t begin, std::size_t end) {
+    auto block = std::make_unique<Block>();
+    merge_range(m, begin, end, *block, out);
   };
   if (threads == 1) {
-    merge_range(0, std::size_t(roi.width) * std::size_t(roi.height));
+    run(0, npx);
     return;
   }
   std::vector<std::jthread> pool;
@@ -297,7 +374,7 @@ void merge_pixels(const MergeConstants& m, const Roi& roi, int threads, LinearIm
   for (int t = 0; t < threads; ++t) {
     const std::size_t r0 = std::size_t(roi.height) * std::size_t(t) / std::size_t(threads);
     const std::size_t r1 = std::size_t(roi.height) * std::size_t(t + 1) / std::size_t(threads);
-    pool.emplace_back(merge_range, r0 * std::size_t(roi.width), r1 * std::size_t(roi.width));
+    pool.emplace_back(run, r0 * std::size_t(roi.width), r1 * std::size_t(roi.width));
   }
 }
 

@@ -9,6 +9,9 @@ gonio_add_test(calibration_sensor_calibration_test SOURCES sensor_calibration_te
                DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_hdr_test SOURCES hdr_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
+# The block-wise merge against the pixel-by-pixel one it replaced, bit for bit.
+gonio_add_test(calibration_hdr_reference_test SOURCES hdr_reference_test.cc LABEL unit
+               DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_pixel_geometry_test SOURCES pixel_geometry_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_white_reference_test SOURCES white_reference_test.cc LABEL unit
