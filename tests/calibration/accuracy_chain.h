@@ -48,12 +48,14 @@ struct Chain {
     const sim::RateImage nominal = rig.rates(joints, {.roi = kSampleRoi});
     auto planner = BracketPlanner::create(sensor, BracketOptions{});
     EXPECT_TRUE(planner) << planner.error().message;
+    if (!planner) return {};
     std::vector<Exposure> taken;
     for (;;) {
       auto step = planner->next(taken, mask);
       EXPECT_TRUE(step) << step.error().message;
       if (!step || step->state != BracketState::kExpose) {
-        EXPECT_TRUE(step && step->state == BracketState::kComplete) << step->reason;
+        EXPECT_TRUE(step && step->state == BracketState::kComplete)
+            << (step ? step->reason : step.error().message);
         if (reason && step) *reason = step->reason;
         break;
       }
@@ -79,12 +81,17 @@ struct Chain {
     PipelineCalibration c;
     c.geometry = geometry;
     auto probe = Pipeline::create(c);
+    EXPECT_TRUE(probe) << probe.error().message;
+    if (!probe) return c;
     auto mask = probe->sample_mask(to_roi(kSampleRoi), kWhitePose);
+    EXPECT_TRUE(mask) << mask.error().message;
+    if (!mask) return c;
     const WhiteFrame f{capture(white, kWhitePose, *mask), kWhitePose};
     WhiteReferenceOptions o;
     o.fit_flat_field = false;
     auto ref = measure_white_reference({&f, 1}, geometry, {}, o);
     EXPECT_TRUE(ref) << ref.error().message;
+    if (!ref) return c;
     c.instrument_constant = ref->constant;
     c.instrument_constant_sigma = ref->constant_sigma;
     c.prnu_rms = sensor.prnu_rms.value;
@@ -111,9 +118,11 @@ inline std::vector<PatchTruth> measure(Chain& chain, const CalibrationRig& rig, 
                                        const Joints& joints, std::string* reason = nullptr) {
   auto mask = pipeline.sample_mask(to_roi(kSampleRoi), joints);
   EXPECT_TRUE(mask) << mask.error().message;
+  if (!mask) return {};
   const LinearImage image = chain.capture(rig, joints, *mask, reason);
   auto patches = pipeline.process(image, joints);
   EXPECT_TRUE(patches) << patches.error().message;
+  if (!patches) return {};
   const sim::ScenePose pose = rig.scene().pose(joints);
   const int bin = pipeline.options().bin_px;
   std::vector<PatchTruth> out;
@@ -172,6 +181,7 @@ inline std::vector<PatchTruth> lambertian_run(Chain& chain) {
   const PipelineCalibration cal = chain.calibrate();
   auto pipeline = Pipeline::create(cal);
   EXPECT_TRUE(pipeline) << pipeline.error().message;
+  if (!pipeline) return {};
   CalibrationRig rig(chain.options, *sim::Material::lambertian(0.5));
   std::vector<PatchTruth> all;
   for (const Joints& j : poses()) {
