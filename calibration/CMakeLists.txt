@@ -27,7 +27,8 @@ gonio_add_library(calibration
 # The HDR merge's loops over blocks of pixels are written to be vectorised (hdr.cc). GCC 12 at
 # -O2 vectorises only loops of a known trip count, and with -ftrapping-math (its default) it
 # does not turn a select of comparisons into vector code; the merge never reads the
-# floating-point exception flags, and neither option changes a result. (Clang vectorises
-# these loops at -O2 and does not trap by default.)
+# floating-point exception flags, and neither option changes a result. -ffp-contract=off (for
+# both compilers) keeps every multiply and add separate, so that the result is the same bit
+# for bit with or without FMA, vectorised or not (tests/calibration/hdr_reference_test.cc).
 set_source_files_properties(src/hdr.cc PROPERTIES COMPILE_OPTIONS
-  "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic;-fno-trapping-math>")
+  "-ffp-contract=off;$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic;-fno-trapping-math>")

@@ -15,6 +15,9 @@ namespace gonio::calibration {
 namespace {
 
 constexpr int kMaxLitExposures = 32;
+// The range of an exposure's light t · monitor (s·A) that the merge takes.
+constexpr double kMinLight = 1e-30;
+constexpr double kMaxLight = 1e30;
 
 // What the per-pixel loop needs of one lit exposure, precomputed.
 struct ExposureTerms {
@@ -74,6 +77,15 @@ Result<std::vector<std::size_t>> lit_exposures(std::span<const Exposure> exposur
         detail::check_same_settings(exposures[0].frame.meta, "exposure 0", e.frame.meta, what));
     GONIO_TRY(
         detail::check_same_settings(cal_meta, "the sensor calibration", e.frame.meta, what, false));
+    // The merge's weights (t·m)²/σ² and estimates y/(t·m) must stay finite (hdr.cc's blocks
+    // rely on it): far beyond any instrument's range either way.
+    const double tm = e.exposure_s() * e.monitor_a;
+    if (!e.dark && !(tm >= kMinLight && tm <= kMaxLight)) {
+      return make_error(ErrorCode::kInvalidArgument,
+                        "{}: exposure {} s at a monitor reading of {} A: their product {} s·A "
+                        "is outside {} … {} s·A",
+                        what, e.exposure_s(), e.monitor_a, tm, kMinLight, kMaxLight);
+    }
     if (!e.dark) lit.push_back(i);
   }
   if (lit.empty()) {
@@ -183,18 +195,23 @@ std::vector<ExposureTerms> exposure_terms(std::span<const Exposure> exposures,
 // size, the threads or the vectorisation.
 constexpr std::size_t kBlock = 256;
 
-// The block loops are compiled twice, for AVX2 (4 doubles a vector) and for the baseline
-// (SSE2, 2), and the processor's is chosen when the program loads (GNU ifunc); the two give
-// the same bits, as neither contracts a multiply and an add.
-#if defined(__x86_64__) && defined(__GNUC__)
+// On x86-64 ELF systems (GNU ifunc), the block loops are compiled twice, for AVX2 (4 doubles a
+// vector) and for the baseline (SSE2, 2), and the processor's is chosen when the program
+// loads. The two give the same bits: the file is compiled with -ffp-contract=off
+// (calibration/CMakeLists.txt), so no multiply and add are fused in either.
+#if defined(__x86_64__) && defined(__ELF__) && defined(__has_attribute)
+#if __has_attribute(target_clones)
 #define GONIO_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
-#else
+#endif
+#endif
+#ifndef GONIO_VECTOR_CLONES
 #define GONIO_VECTOR_CLONES
 #endif
 
 // Masks are doubles, 1 or 0, like the values they select between, so that a loop over a
-// block compares, combines (products, max) and selects in the same vector lanes. Every
-// product with a mask is exact, so masking changes no value.
+// block compares, combines (products, max) and selects in the same vector lanes. A product of
+// a mask and a finite value is exact (the value or zero), so masking changes no value; every
+// weight and term is finite, since lit_exposures keeps t · m within 10^±30 s·A.
 // max(0, v) and "a or b" of two masks, by value (std::max returns a reference, a select of
 // addresses that the vectoriser does not turn into a select of values).
 inline double positive(double v) {
@@ -312,7 +329,7 @@ GONIO_VECTOR_CLONES void block_round(const MergeConstants& m, std::size_t n, Blo
   // estimate, rather than 0/0.
   for (std::size_t j = 0; j < n; ++j) {
     const double sw = b.sw[j], swx = b.swx[j], est = b.est[j];
-    b.est[j] = sw > 0.0 ? swx / sw : est;
+    b.est[j] = b.used[j] != 0.0 ? swx / sw : est;
   }
 }
 
@@ -361,20 +378,26 @@ void merge_range(const MergeConstants& m, std::size_t begin, std::size_t end, Bl
 // same way whichever thread runs it.
 void merge_pixels(const MergeConstants& m, const Roi& roi, int threads, LinearImage& out) {
   const std::size_t npx = std::size_t(roi.width) * std::size_t(roi.height);
-  const auto run = [&](std::size_t begin, std::size_t end) {
-    auto block = std::make_unique<Block>();
-    merge_range(m, begin, end, *block, out);
-  };
+  // Each thread's block, allocated here (an allocation failure is an exception of the
+  // caller's, not a terminate in a thread) and not zeroed: every value is written before
+  // it is read.
+  std::vector<std::unique_ptr<Block>> blocks;
+  for (int t = 0; t < threads; ++t)
+    blocks.push_back(std::make_unique_for_overwrite<Block>());
   if (threads == 1) {
-    run(0, npx);
+    merge_range(m, 0, npx, *blocks[0], out);
     return;
   }
+  const auto run = [&](std::size_t begin, std::size_t end, Block* block) {
+    merge_range(m, begin, end, *block, out);
+  };
   std::vector<std::jthread> pool;
   pool.reserve(std::size_t(threads));
   for (int t = 0; t < threads; ++t) {
     const std::size_t r0 = std::size_t(roi.height) * std::size_t(t) / std::size_t(threads);
     const std::size_t r1 = std::size_t(roi.height) * std::size_t(t + 1) / std::size_t(threads);
-    pool.emplace_back(run, r0 * std::size_t(roi.width), r1 * std::size_t(roi.width));
+    pool.emplace_back(run, r0 * std::size_t(roi.width), r1 * std::size_t(roi.width),
+                      blocks[std::size_t(t)].get());
   }
 }
 

@@ -12,6 +12,8 @@ gonio_add_test(calibration_hdr_test SOURCES hdr_test.cc LABEL unit
 # The block-wise merge against the pixel-by-pixel one it replaced, bit for bit.
 gonio_add_test(calibration_hdr_reference_test SOURCES hdr_reference_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
+# Its reference is compiled as the merge is, without fused multiply-adds.
+set_source_files_properties(hdr_reference_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 gonio_add_test(calibration_pixel_geometry_test SOURCES pixel_geometry_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_white_reference_test SOURCES white_reference_test.cc LABEL unit

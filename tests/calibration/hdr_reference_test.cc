@@ -1,9 +1,12 @@
 // The HDR merge (vectorised over blocks of pixels, hdr.cc) against the pixel-by-pixel merge it
-// replaced, kept here as the reference: on brackets of the simulated sensor over five decades,
-// saturated and below the noise floor, with the lamp drifting between exposures, with and
-// without a per-pixel offset map, at every option setting that changes a choice, the rates,
-// variances, flags and exposure counts are the same, bit for bit. Both run the same
+// replaced, kept here as the reference: on brackets of the simulated sensor of one, two and
+// five exposures over five decades, saturated and below the noise floor, with the lamp
+// drifting between exposures, with and without an offset map over the frames' ROI, and with
+// the options that change a choice (rounds, saturation margin, noise floor) and threads, the
+// rates, variances, flags and exposure counts are the same, bit for bit. Both run the same
 // operations in the same order on each pixel, so any difference is a change of behaviour.
+// (Dark frames and an offset map over a larger region reach the same per-pixel dark values;
+// hdr_test covers them. On a processor with AVX2 this compares the AVX2 build of the blocks.)
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -204,9 +207,10 @@ TEST(HdrMergeReference, BitForBitOnBracketsOfTheSimulatedSensor) {
   const sim::RateImage rates = scene(kRoi, 5e7, 5);
   const std::vector<double> five = {1e-4, 1e-3, 1e-2, 1e-1, 1.0};
   const std::vector<double> two = {2e-3, 1.5e-2};  // a planner's short bracket, many saturated
+  const std::vector<double> one = {5e-3};
   std::uint64_t frame = 40000;
   for (const bool drift : {false, true}) {
-    for (const auto* times : {&five, &two}) {
+    for (const auto* times : {&five, &two, &one}) {
       const auto frames = bracket(rates, *times, frame, drift);
       frame += 100;
       expect_same(frames, measured_calibration(), {},

@@ -327,6 +327,9 @@ TEST(HdrMerge, RefusesBadInputNamingTheExposureAndField) {
   f[0].monitor_a = -1e-3;
   fails_with(f, "exposure 0: monitor_a = -0.001 A");
   f = frames;
+  f[1].monitor_a = 1e-40;  // t · m beyond any instrument, where the weights would not be finite
+  fails_with(f, "exposure 1: exposure 0.01 s at a monitor reading of 1e-40 A");
+  f = frames;
   f[1].frame.pixels.pop_back();
   fails_with(f, "exposure 1: 255 pixels for a 32 × 8 ROI");
   f = frames;
