@@ -65,7 +65,8 @@ struct MergeOptions {
 // Merges the lit exposures of `exposures` (dark ones are the dark frames of
 // use_dark_frames, otherwise ignored). All must share ROI, pixel format, gain and black
 // level, and match the calibration's format, gain and black level; errors name the
-// exposure index and the field. At most 32 lit exposures.
+// exposure index and the field. At most 32 lit exposures, each with its light t · monitor
+// within 10⁻³⁰ … 10³⁰ s·A (far beyond any instrument; the merge's weights stay finite).
 Result<LinearImage> merge_hdr(std::span<const Exposure> exposures, const SensorCalibration& cal,
                               const MergeOptions& options = {});
 
