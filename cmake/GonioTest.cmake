@@ -1,4 +1,4 @@
-# gonio_add_test(NAME SOURCES... LABEL unit|sim|slow DEPS ... [SHARDS N])
+# gonio_add_test(NAME SOURCES... LABEL unit|selection|accuracy|sim|slow DEPS ... [SHARDS N])
 #
 # One GoogleTest executable per unit under test, registered with CTest under its label; with
 # SHARDS N, as N tests NAME_0 … NAME_<N-1>, each running its share of the cases (GoogleTest's
@@ -9,12 +9,13 @@
 set(GONIO_TEST_TIMEOUT_unit 120)
 set(GONIO_TEST_TIMEOUT_sim 300)
 set(GONIO_TEST_TIMEOUT_selection 300)
+set(GONIO_TEST_TIMEOUT_accuracy 300)
 set(GONIO_TEST_TIMEOUT_slow 600)
 
 function(gonio_add_test name)
   cmake_parse_arguments(ARG "" "LABEL;SHARDS" "SOURCES;DEPS" ${ARGN})
   if(NOT ARG_LABEL)
-    message(FATAL_ERROR "gonio_add_test(${name}): LABEL is required (unit, sim or slow)")
+    message(FATAL_ERROR "gonio_add_test(${name}): LABEL is required (unit, selection, accuracy, sim or slow)")
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE gonio_build_flags gonio::testing GTest::gtest_main

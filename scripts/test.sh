@@ -18,8 +18,8 @@ mkdir -p "$logs"
 
 # Time budget of each test label, in seconds, for the whole label on this machine (2 cores).
 # A label that runs past its budget fails the suite: grow the budget on purpose, not by drift.
-declare -A budget=([unit]=300 [selection]=600 [sim]=900 [fuzz]=300)
-labels=(unit selection sim)
+declare -A budget=([unit]=300 [selection]=600 [accuracy]=300 [sim]=900 [fuzz]=300)
+labels=(unit selection accuracy sim)
 declare -a report=()
 t_suite=$SECONDS
 

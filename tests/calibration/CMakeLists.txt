@@ -39,10 +39,11 @@ gonio_add_test(calibration_gantry_calibration_test SOURCES gantry_calibration_te
                LABEL unit DEPS gonio::calibration gonio::sim)
 gonio_add_test(calibration_mirror_scan_test SOURCES mirror_scan_test.cc LABEL unit
                DEPS gonio::calibration gonio::sim)
-# The accuracy test again with the geometry from the geometric calibration (in process; a
-# geometric calibration and three chains, so the sim label's budget).
+# The accuracy test again with the geometry from the geometric calibration: in process, a
+# geometric calibration and three chains on both cores (100 s under ASan), in a label of its
+# own so that it does not load the machine under the sim label's timing-sensitive tests.
 gonio_add_test(calibration_calibrated_accuracy_test SOURCES calibrated_accuracy_test.cc
-               LABEL sim DEPS gonio::calibration gonio::sim gonio::brdf)
+               LABEL accuracy DEPS gonio::calibration gonio::sim gonio::brdf)
 # The fit's total standard errors against the truth over fifty simulated measurements, each
 # with its own instrument, white reference and noise (the sim label's budget).
 gonio_add_test(calibration_uncertainty_coverage_test SOURCES uncertainty_coverage_test.cc
